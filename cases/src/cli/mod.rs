@@ -1,0 +1,112 @@
+//! The `segflow` command line.
+//!
+//! Each subcommand lives in its own module with a clap `Args` struct and a `run` function.
+//! Raw values are validated there and turned into library configuration; the libraries do the
+//! work. Every subcommand that reports results takes `--json` (one JSON document on stdout)
+//! and prints a readable table otherwise.
+//!
+//! Exit codes: 0 success, 1 failure (the whole error chain is printed), 2 usage error
+//! (including a subcommand that is not built yet).
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+pub mod bench;
+pub mod coarse_grain;
+pub mod demo;
+pub mod diagnose;
+pub mod fit;
+pub mod output;
+pub mod pegs;
+pub mod predict;
+pub mod run;
+pub mod solve;
+
+/// segflow: DEM of granular flow coupled to a continuum model of size segregation.
+#[derive(Debug, Parser)]
+#[command(
+    name = "segflow",
+    version,
+    about = "segflow: DEM of granular flow coupled to a continuum model of size segregation"
+)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands of `segflow`.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the periodic-chute pipeline (DEM -> profiles -> fit -> diagnosis) on an embedded case.
+    Demo(demo::DemoArgs),
+    /// Run a case file (TOML).
+    Run(run::RunArgs),
+    /// Coarse-grain particle files (LAMMPS/LIGGGHTS dumps) into a dataset of depth profiles.
+    CoarseGrain(coarse_grain::CoarseGrainArgs),
+    /// Solve the continuum segregation model described by a model file.
+    Solve(solve::SolveArgs),
+    /// Closed-form predictions: segregation time t_S, critical frequency f_crit, chute length L_crit.
+    Predict(predict::PredictArgs),
+    /// Fit the continuum model to a dataset.
+    Fit(fit::FitArgs),
+    /// Show where the model fails on a dataset and which physical effect is missing.
+    Diagnose(diagnose::DiagnoseArgs),
+    /// Peg-array static separator: random-walk model and DEM case.
+    Pegs(pegs::PegsArgs),
+    /// Benchmarks of the DEM engine, the continuum solver and the fits.
+    Bench(bench::BenchArgs),
+}
+
+/// A command-line value that is out of range or inconsistent (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// A subcommand or option whose capability is not built yet (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("`segflow {what}` is not built yet: {detail}")]
+pub struct NotBuilt {
+    /// The subcommand (and option) that was asked for.
+    pub what: &'static str,
+    /// What is missing.
+    pub detail: &'static str,
+}
+
+/// Parses the process arguments, runs the subcommand and maps the outcome to an exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    exit_code(dispatch(cli))
+}
+
+/// Runs one parsed command line.
+pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Demo(a) => demo::run(a),
+        Command::Run(a) => run::run(a),
+        Command::CoarseGrain(a) => coarse_grain::run(a),
+        Command::Solve(a) => solve::run(a),
+        Command::Predict(a) => predict::run(a),
+        Command::Fit(a) => fit::run(a),
+        Command::Diagnose(a) => diagnose::run(a),
+        Command::Pegs(a) => pegs::run(a),
+        Command::Bench(a) => bench::run(a),
+    }
+}
+
+/// Prints an error with its whole chain of causes and chooses the exit code.
+pub fn exit_code(result: anyhow::Result<()>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err}");
+            for cause in err.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            let usage = err
+                .chain()
+                .any(|e| e.is::<UsageError>() || e.is::<NotBuilt>());
+            ExitCode::from(if usage { 2 } else { 1 })
+        }
+    }
+}

@@ -1,0 +1,8 @@
+//! # segflow-cases: runnable cases and the `segflow` command line
+//!
+//! The seed's systems (periodic and finite chutes, rotating drum, peg-array separator, vibrating
+//! ratchet, DPD droplet) built on [`dem`], [`continuum`] and [`fitting`], and the command-line
+//! front end in [`cli`]. The binary is thin: it parses arguments and calls into this library.
+
+pub mod cli;
+pub mod fsutil;

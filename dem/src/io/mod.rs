@@ -1,0 +1,1 @@
+//! Particle file input and output: VTK for ParaView, LAMMPS/LIGGGHTS `dump custom` import.
