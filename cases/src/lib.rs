@@ -5,4 +5,6 @@
 //! front end in [`cli`]. The binary is thin: it parses arguments and calls into this library.
 
 pub mod cli;
+pub mod dataset;
 pub mod fsutil;
+pub mod pegs;

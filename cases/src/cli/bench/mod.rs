@@ -2,8 +2,11 @@
 //!
 //! Figures go to docs/performance.md together with the machine and the command.
 
-use super::NotBuilt;
 use clap::{Args, Subcommand};
+
+pub mod continuum;
+pub mod dem;
+pub mod fit;
 
 /// Arguments of `segflow bench`.
 #[derive(Debug, Args)]
@@ -17,31 +20,18 @@ pub struct BenchArgs {
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
     /// DEM throughput on the peer benchmark chute (particle-steps per second).
-    Dem(RestArgs),
+    Dem(dem::DemBenchArgs),
     /// Continuum 1D solve to steady state.
-    Continuum(RestArgs),
+    Continuum(continuum::ContinuumBenchArgs),
     /// `diagnose` on a dataset.
-    Fit(RestArgs),
-}
-
-/// Placeholder arguments of a benchmark that is not built yet.
-#[derive(Debug, Args)]
-pub struct RestArgs {
-    /// Arguments (this benchmark is not built yet).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    Fit(fit::FitBenchArgs),
 }
 
 /// Runs `segflow bench`.
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
-    let what = match args.which {
-        BenchCommand::Dem(_) => "bench dem",
-        BenchCommand::Continuum(_) => "bench continuum",
-        BenchCommand::Fit(_) => "bench fit",
-    };
-    Err(NotBuilt {
-        what,
-        detail: "the benchmarked capability is not built yet",
+    match args.which {
+        BenchCommand::Dem(a) => dem::run(a),
+        BenchCommand::Continuum(a) => continuum::run(a),
+        BenchCommand::Fit(a) => fit::run(a),
     }
-    .into())
 }
