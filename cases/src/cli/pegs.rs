@@ -1,21 +1,500 @@
-//! `segflow pegs`: peg-array separator: random walk and DEM.
+//! `segflow pegs`: the peg-array static separator (seed section 5.1).
+//!
+//! - `segflow pegs walk`: the random-walk model for one particle size (eqs. 5.1-5.2).
+//! - `segflow pegs s-curve`: mean exit time and collisions against `d_eff` (Fig. 55).
+//! - `segflow pegs readings`: the walk under every reading of the seed's ambiguous text.
+//! - `segflow pegs dem`, `segflow pegs compare`: the DEM case and walk-vs-DEM comparison
+//!   (not built yet: they need the DEM engine).
+//!
+//! All lengths in metres, the angle in degrees; the device defaults are the experiment of
+//! the seed's Table 9 (2S = 19.05 mm, peg diameter 3.18 mm, L = 726 mm, theta = 26 degrees).
 
-use super::NotBuilt;
-use clap::Args;
+use super::output::{print_json, table};
+use super::{NotBuilt, UsageError};
+use crate::pegs::{
+    CollisionTest, PegGeometry, PegsError, Reading, Release, ReplacementGap, WalkEffects,
+    WalkModel, WalkSummary, compare_readings, s_curve,
+};
+use clap::{Args, Subcommand, ValueEnum};
+use serde::Serialize;
 
 /// Arguments of `segflow pegs`.
 #[derive(Debug, Args)]
 pub struct PegsArgs {
+    /// What to run.
+    #[command(subcommand)]
+    pub command: PegsCommand,
+}
+
+/// The subcommands of `segflow pegs`.
+#[derive(Debug, Subcommand)]
+pub enum PegsCommand {
+    /// Random-walk model of one particle size: exit-time and collision distributions.
+    Walk(WalkArgs),
+    /// Sweep of the effective diameter d_eff = R_p/(S - R_peg): the S-curve of Fig. 55.
+    SCurve(SCurveArgs),
+    /// The walk under every reading of the seed's ambiguous text, side by side.
+    Readings(ReadingsArgs),
+    /// DEM case of the peg separator (not built yet).
+    Dem(DeferredArgs),
+    /// Walk against DEM exit-time distributions and the fit of walk effects (not built yet).
+    Compare(DeferredArgs),
+}
+
+/// The device (defaults: the experiment of the seed's Table 9).
+#[derive(Debug, Clone, Args)]
+pub struct DeviceArgs {
+    /// Peg diameter 2 R_peg (m), in [0, spacing).
+    #[arg(long, default_value_t = 3.18e-3)]
+    pub peg_diameter: f64,
+    /// Centre-to-centre peg spacing 2S within a row (m), in (0, 100).
+    #[arg(long, default_value_t = 19.05e-3)]
+    pub spacing: f64,
+    /// Pegged length L along the incline (m), > 0.
+    #[arg(long, default_value_t = 0.726)]
+    pub length: f64,
+    /// Inclination of the plane to the horizontal (degrees), in (0, 90).
+    #[arg(long, default_value_t = 26.0)]
+    pub angle: f64,
+    /// Gravitational acceleration (m/s^2), in [1e-6, 1000].
+    #[arg(long, default_value_t = 9.81)]
+    pub gravity: f64,
+}
+
+impl DeviceArgs {
+    fn geometry(&self, particle_diameter: f64) -> PegGeometry {
+        PegGeometry {
+            particle_diameter,
+            peg_diameter: self.peg_diameter,
+            spacing: self.spacing,
+            length: self.length,
+            angle_deg: self.angle,
+            gravity: self.gravity,
+        }
+    }
+}
+
+/// Collision test (see docs/models.md, "Peg separator random walk").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CollisionTestArg {
+    /// Strike when the centre passes within R_p + R_peg of the peg (default).
+    ParticleAndPeg,
+    /// Strike when the centre passes within R_peg of the peg.
+    CentreLine,
+}
+
+/// Re-placement interval after a collision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum GapArg {
+    /// Eq. 5.2: touching neither the struck peg nor its neighbour (default).
+    Eq52,
+    /// The whole edge-to-edge gap 2S - 2 R_peg.
+    EdgeToEdge,
+}
+
+/// Release line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ReleaseArg {
+    /// One row spacing H_p above the first row (default).
+    AboveFirstRow,
+    /// On the first row.
+    AtFirstRow,
+}
+
+/// The walk-model effects (all off by default).
+#[derive(Debug, Clone, Args)]
+pub struct EffectArgs {
+    /// speed_carryover e in [0, 1]: fraction of the streamwise speed kept after a collision.
+    #[arg(long)]
+    pub speed_carryover: Option<f64>,
+    /// rolling_acceleration k in [0.05, 1]: a = k g sin(theta) instead of 5/7.
+    #[arg(long)]
+    pub rolling_acceleration: Option<f64>,
+    /// lateral_spread gamma in [0.1, 10]: re-placement offset w U^gamma instead of w U.
+    #[arg(long)]
+    pub lateral_spread: Option<f64>,
+}
+
+impl EffectArgs {
+    fn effects(&self) -> WalkEffects {
+        WalkEffects {
+            speed_carryover: self.speed_carryover,
+            rolling_acceleration: self.rolling_acceleration,
+            lateral_spread: self.lateral_spread,
+        }
+    }
+}
+
+/// The reading of the seed's text.
+#[derive(Debug, Clone, Args)]
+pub struct ReadingArgs {
+    /// Collision test.
+    #[arg(long, value_enum, default_value_t = CollisionTestArg::ParticleAndPeg)]
+    pub collision_test: CollisionTestArg,
+    /// Re-placement interval after a collision.
+    #[arg(long, value_enum, default_value_t = GapArg::Eq52)]
+    pub gap: GapArg,
+    /// Release line.
+    #[arg(long, value_enum, default_value_t = ReleaseArg::AboveFirstRow)]
+    pub release: ReleaseArg,
+}
+
+impl ReadingArgs {
+    fn reading(&self) -> Reading {
+        Reading {
+            collision_test: match self.collision_test {
+                CollisionTestArg::ParticleAndPeg => CollisionTest::ParticleAndPeg,
+                CollisionTestArg::CentreLine => CollisionTest::CentreLine,
+            },
+            gap: match self.gap {
+                GapArg::Eq52 => ReplacementGap::Eq52,
+                GapArg::EdgeToEdge => ReplacementGap::EdgeToEdge,
+            },
+            release: match self.release {
+                ReleaseArg::AboveFirstRow => Release::AboveFirstRow,
+                ReleaseArg::AtFirstRow => Release::AtFirstRow,
+            },
+        }
+    }
+}
+
+/// Monte Carlo settings and output format.
+#[derive(Debug, Clone, Args)]
+pub struct MonteCarloArgs {
+    /// Number of trials, in [1, 100000000].
+    #[arg(long, default_value_t = 10_000)]
+    pub trials: usize,
+    /// Seed of the random streams (trial i uses ChaCha8 stream i).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Bin width of the scaled exit-time histogram, > 0.
+    #[arg(long, default_value_t = crate::pegs::walk::DEFAULT_BIN_WIDTH)]
+    pub bin_width: f64,
+    /// Print one JSON document instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `segflow pegs walk`.
+#[derive(Debug, Args)]
+pub struct WalkArgs {
+    /// Particle diameter 2 R_p (m), in (0, spacing - peg diameter).
+    #[arg(long)]
+    pub particle_diameter: f64,
+    /// Device.
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// Reading.
+    #[command(flatten)]
+    pub reading: ReadingArgs,
+    /// Effects.
+    #[command(flatten)]
+    pub effects: EffectArgs,
+    /// Monte Carlo.
+    #[command(flatten)]
+    pub mc: MonteCarloArgs,
+}
+
+/// Arguments of `segflow pegs s-curve`.
+#[derive(Debug, Args)]
+pub struct SCurveArgs {
+    /// Smallest d_eff, in (0, 1).
+    #[arg(long, default_value_t = 0.05)]
+    pub d_eff_min: f64,
+    /// Largest d_eff, in (d_eff_min, 1).
+    #[arg(long, default_value_t = 0.95)]
+    pub d_eff_max: f64,
+    /// Number of d_eff values (evenly spaced, ends included), in [2, 1000].
+    #[arg(long, default_value_t = 19)]
+    pub points: usize,
+    /// Device.
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// Reading.
+    #[command(flatten)]
+    pub reading: ReadingArgs,
+    /// Effects.
+    #[command(flatten)]
+    pub effects: EffectArgs,
+    /// Monte Carlo.
+    #[command(flatten)]
+    pub mc: MonteCarloArgs,
+}
+
+/// Arguments of `segflow pegs readings`.
+#[derive(Debug, Args)]
+pub struct ReadingsArgs {
+    /// Particle diameter 2 R_p (m), in (0, spacing - peg diameter).
+    #[arg(long)]
+    pub particle_diameter: f64,
+    /// Device.
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// Effects.
+    #[command(flatten)]
+    pub effects: EffectArgs,
+    /// Monte Carlo.
+    #[command(flatten)]
+    pub mc: MonteCarloArgs,
+}
+
+/// Arguments of a subcommand that is not built yet.
+#[derive(Debug, Args)]
+pub struct DeferredArgs {
     /// Arguments (this subcommand is not built yet).
     #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
     pub rest: Vec<String>,
 }
 
 /// Runs `segflow pegs`.
-pub fn run(_args: PegsArgs) -> anyhow::Result<()> {
-    Err(NotBuilt {
-        what: "pegs",
-        detail: "needs the peg random-walk model",
+pub fn run(args: PegsArgs) -> anyhow::Result<()> {
+    match args.command {
+        PegsCommand::Walk(a) => run_walk(a),
+        PegsCommand::SCurve(a) => run_s_curve(a),
+        PegsCommand::Readings(a) => run_readings(a),
+        PegsCommand::Dem(_) => Err(NotBuilt {
+            what: "pegs dem",
+            detail: "needs the DEM engine (a System with wall particles, gravity and contacts)",
+        }
+        .into()),
+        PegsCommand::Compare(_) => Err(NotBuilt {
+            what: "pegs compare",
+            detail: "needs the DEM case `segflow pegs dem`",
+        }
+        .into()),
     }
-    .into())
+}
+
+/// Turns a validation error of the model into a usage error naming the flag.
+fn usage(e: PegsError) -> anyhow::Error {
+    match e.field() {
+        Some(field) => UsageError(format!("invalid --{}: {e}", field.replace('_', "-"))).into(),
+        None => UsageError(e.to_string()).into(),
+    }
+}
+
+fn check_bin_width(w: f64) -> anyhow::Result<()> {
+    if w.is_finite() && w > 0.0 {
+        Ok(())
+    } else {
+        Err(UsageError(format!(
+            "invalid --bin-width: {w} is out of range: allowed (0, inf)"
+        ))
+        .into())
+    }
+}
+
+/// JSON document of `segflow pegs walk`.
+#[derive(Debug, Serialize)]
+struct WalkReport<'a> {
+    geometry: PegGeometry,
+    reading: Reading,
+    effects: WalkEffects,
+    #[serde(flatten)]
+    summary: &'a WalkSummary,
+}
+
+fn run_walk(a: WalkArgs) -> anyhow::Result<()> {
+    check_bin_width(a.mc.bin_width)?;
+    let geometry = a.device.geometry(a.particle_diameter);
+    let model =
+        WalkModel::new(geometry, a.reading.reading(), a.effects.effects()).map_err(usage)?;
+    let s = model
+        .simulate(a.mc.trials, a.mc.seed, a.mc.bin_width)
+        .map_err(usage)?;
+    if a.mc.json {
+        return print_json(&WalkReport {
+            geometry,
+            reading: model.reading,
+            effects: model.effects,
+            summary: &s,
+        });
+    }
+    println!(
+        "peg walk: particle {} mm, pegs {} mm at 2S = {} mm, L = {} m, theta = {} deg; reading {}",
+        geometry.particle_diameter * 1e3,
+        geometry.peg_diameter * 1e3,
+        geometry.spacing * 1e3,
+        geometry.length,
+        geometry.angle_deg,
+        model.reading.label()
+    );
+    let rows = vec![
+        vec!["quantity".into(), "value".into()],
+        vec!["trials".into(), s.trials.to_string()],
+        vec!["d_eff".into(), format!("{:.4}", s.d_eff)],
+        vec!["rows".into(), s.rows.to_string()],
+        vec![
+            "unhindered time (s)".into(),
+            format!("{:.4}", s.unhindered_time),
+        ],
+        vec![
+            "mean exit time (s)".into(),
+            format!("{:.4} +- {:.4}", s.mean_exit_time, s.mean_exit_time_stderr),
+        ],
+        vec![
+            "mean scaled exit time".into(),
+            format!("{:.4}", s.mean_scaled_exit_time),
+        ],
+        vec![
+            "most probable exit time (s)".into(),
+            format!(
+                "{:.4} (scaled {:.3})",
+                s.most_probable_exit_time, s.most_probable_scaled_exit_time
+            ),
+        ],
+        vec![
+            "mean collisions".into(),
+            format!("{:.3}", s.mean_collisions),
+        ],
+        vec![
+            "most probable collisions".into(),
+            s.most_probable_collisions.to_string(),
+        ],
+        vec!["free fraction".into(), format!("{:.4}", s.free_fraction)],
+    ];
+    print!("{}", table(&rows));
+    let n = s.trials as f64;
+    println!("\ncollisions distribution (count: probability, shown where >= 0.5%)");
+    for (i, &c) in s.collisions_histogram.iter().enumerate() {
+        if c as f64 / n >= 0.005 {
+            println!("  {i:>4}: {:.4}", c as f64 / n);
+        }
+    }
+    println!("\nscaled exit-time distribution (bin: probability, shown where >= 0.5%)");
+    let h = &s.exit_time_histogram;
+    for (i, &c) in h.counts.iter().enumerate() {
+        if c as f64 / n >= 0.005 {
+            let lo = h.lower + i as f64 * h.bin_width;
+            println!("  [{lo:.2}, {:.2}): {:.4}", lo + h.bin_width, c as f64 / n);
+        }
+    }
+    Ok(())
+}
+
+fn run_s_curve(a: SCurveArgs) -> anyhow::Result<()> {
+    check_bin_width(a.mc.bin_width)?;
+    let (lo, hi) = (a.d_eff_min, a.d_eff_max);
+    if !(lo.is_finite() && lo > 0.0 && lo < 1.0) {
+        return Err(UsageError(format!(
+            "invalid --d-eff-min: {lo} is out of range: allowed (0, 1)"
+        ))
+        .into());
+    }
+    if !(hi.is_finite() && hi > lo && hi < 1.0) {
+        return Err(UsageError(format!(
+            "invalid --d-eff-max: {hi} is out of range: allowed ({lo}, 1)"
+        ))
+        .into());
+    }
+    if !(2..=1000).contains(&a.points) {
+        return Err(UsageError(format!(
+            "invalid --points: {} is out of range: allowed [2, 1000]",
+            a.points
+        ))
+        .into());
+    }
+    let d: Vec<f64> = (0..a.points)
+        .map(|i| lo + (hi - lo) * i as f64 / (a.points - 1) as f64)
+        .collect();
+    // s_curve sets the particle diameter of every point from its d_eff.
+    let base = a.device.geometry(0.0);
+    let points = s_curve(
+        base,
+        a.reading.reading(),
+        a.effects.effects(),
+        &d,
+        a.mc.trials,
+        a.mc.seed,
+    )
+    .map_err(usage)?;
+    if a.mc.json {
+        return print_json(&points);
+    }
+    let mut rows = vec![vec![
+        "d_eff".into(),
+        "d_p (mm)".into(),
+        "mean t (s)".into(),
+        "mean t/t_u".into(),
+        "mode t/t_u".into(),
+        "mean collisions".into(),
+        "free fraction".into(),
+    ]];
+    for p in &points {
+        rows.push(vec![
+            format!("{:.3}", p.d_eff),
+            format!("{:.3}", p.particle_diameter * 1e3),
+            format!("{:.4}", p.mean_exit_time),
+            format!("{:.3}", p.mean_scaled_exit_time),
+            format!("{:.2}", p.most_probable_scaled_exit_time),
+            format!("{:.3}", p.mean_collisions),
+            format!("{:.4}", p.free_fraction),
+        ]);
+    }
+    print!("{}", table(&rows));
+    Ok(())
+}
+
+/// One row of `segflow pegs readings --json`.
+#[derive(Debug, Serialize)]
+struct ReadingRow {
+    reading: Reading,
+    label: String,
+    mean_exit_time: f64,
+    mean_exit_time_stderr: f64,
+    mean_scaled_exit_time: f64,
+    most_probable_scaled_exit_time: f64,
+    mean_collisions: f64,
+    free_fraction: f64,
+    unhindered_time: f64,
+}
+
+fn run_readings(a: ReadingsArgs) -> anyhow::Result<()> {
+    check_bin_width(a.mc.bin_width)?;
+    let geometry = a.device.geometry(a.particle_diameter);
+    let all = compare_readings(
+        geometry,
+        a.effects.effects(),
+        a.mc.trials,
+        a.mc.seed,
+        a.mc.bin_width,
+    )
+    .map_err(usage)?;
+    let rows: Vec<ReadingRow> = all
+        .iter()
+        .map(|(r, s)| ReadingRow {
+            reading: *r,
+            label: r.label(),
+            mean_exit_time: s.mean_exit_time,
+            mean_exit_time_stderr: s.mean_exit_time_stderr,
+            mean_scaled_exit_time: s.mean_scaled_exit_time,
+            most_probable_scaled_exit_time: s.most_probable_scaled_exit_time,
+            mean_collisions: s.mean_collisions,
+            free_fraction: s.free_fraction,
+            unhindered_time: s.unhindered_time,
+        })
+        .collect();
+    if a.mc.json {
+        return print_json(&rows);
+    }
+    let mut t = vec![vec![
+        "reading (test / gap / release)".into(),
+        "mean t (s)".into(),
+        "mean t/t_u".into(),
+        "mode t/t_u".into(),
+        "mean collisions".into(),
+        "free fraction".into(),
+    ]];
+    for r in &rows {
+        t.push(vec![
+            r.label.clone(),
+            format!("{:.4} +- {:.4}", r.mean_exit_time, r.mean_exit_time_stderr),
+            format!("{:.3}", r.mean_scaled_exit_time),
+            format!("{:.2}", r.most_probable_scaled_exit_time),
+            format!("{:.3}", r.mean_collisions),
+            format!("{:.4}", r.free_fraction),
+        ]);
+    }
+    print!("{}", table(&t));
+    Ok(())
 }

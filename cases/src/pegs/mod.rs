@@ -1,1 +1,28 @@
-//! Peg-array static separator (seed section 5.1): the random-walk model and the DEM case.
+//! Peg-array static separator (seed section 5.1): the random-walk model of a single particle
+//! falling through a triangular lattice of pegs on an incline.
+//!
+//! - [`geometry`]: the lattice ([`PegGeometry`] raw values, [`PegLattice`] validated).
+//! - [`walk`]: the Monte Carlo walk of eqs. 5.1-5.2 ([`WalkModel`], [`WalkSummary`], the
+//!   S-curve [`s_curve`] and [`compare_readings`]).
+//! - [`effects`]: the effects that relax the seed's assumptions ([`WalkEffect`]) and the
+//!   readings of its ambiguous text ([`Reading`]).
+//! - [`stats`]: moments, histograms and the two-sample Kolmogorov-Smirnov test.
+//!
+//! ```
+//! use cases::pegs::{PegGeometry, WalkModel};
+//! let model = WalkModel::seed_walk(PegGeometry::table9_experiment(4.88e-3)).unwrap();
+//! let s = model.simulate(2000, 7, 0.1).unwrap();
+//! assert!(s.mean_exit_time > s.unhindered_time);
+//! ```
+
+pub mod effects;
+pub mod error;
+pub mod geometry;
+pub mod stats;
+pub mod walk;
+
+pub use effects::{CollisionTest, Reading, Release, ReplacementGap, WalkEffect, WalkEffects};
+pub use error::PegsError;
+pub use geometry::{PegGeometry, PegLattice};
+pub use stats::{Histogram, KsTest, ks_two_sample};
+pub use walk::{SCurvePoint, TrialOutcome, WalkModel, WalkSummary, compare_readings, s_curve};

@@ -1,0 +1,142 @@
+//! `segflow pegs` from the outside: JSON keys, value checks with exit code 2, and the
+//! subcommands that are not built yet.
+
+use std::process::Command;
+
+fn segflow(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_segflow"))
+        .args(args)
+        .output()
+        .expect("running segflow")
+}
+
+#[test]
+fn walk_json_has_the_documented_keys() {
+    let out = segflow(&[
+        "pegs",
+        "walk",
+        "--particle-diameter",
+        "4.88e-3",
+        "--peg-diameter",
+        "3.18e-3",
+        "--spacing",
+        "19.05e-3",
+        "--length",
+        "0.726",
+        "--angle",
+        "26",
+        "--trials",
+        "2000",
+        "--seed",
+        "5",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "mean_exit_time",
+        "most_probable_exit_time",
+        "unhindered_time",
+        "mean_collisions",
+        "collisions_histogram",
+        "exit_time_histogram",
+    ] {
+        assert!(v.get(key).is_some(), "missing key {key}");
+    }
+    let counts: u64 = v["collisions_histogram"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_u64().unwrap())
+        .sum();
+    assert_eq!(counts, 2000);
+    assert!(v["mean_exit_time"].as_f64().unwrap() > v["unhindered_time"].as_f64().unwrap());
+    // Same seed, same output.
+    let again = segflow(&[
+        "pegs",
+        "walk",
+        "--particle-diameter",
+        "4.88e-3",
+        "--trials",
+        "2000",
+        "--seed",
+        "5",
+        "--json",
+    ]);
+    assert_eq!(out.stdout, again.stdout);
+}
+
+#[test]
+fn out_of_range_values_exit_2_with_the_allowed_range() {
+    let out = segflow(&[
+        "pegs",
+        "walk",
+        "--particle-diameter",
+        "4e-3",
+        "--angle",
+        "95",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--angle") && err.contains("(0, 90)"), "{err}");
+
+    let out = segflow(&["pegs", "walk", "--particle-diameter", "0.02"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--particle-diameter") && err.contains("d_eff"),
+        "{err}"
+    );
+
+    let out = segflow(&[
+        "pegs",
+        "walk",
+        "--particle-diameter",
+        "4e-3",
+        "--speed-carryover",
+        "2",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("[0, 1]"));
+
+    let out = segflow(&["pegs", "s-curve", "--d-eff-max", "1.2"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn s_curve_and_readings_run_and_dem_is_not_built_yet() {
+    let out = segflow(&[
+        "pegs", "s-curve", "--points", "4", "--trials", "500", "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v.as_array().unwrap().len(), 4);
+
+    let out = segflow(&[
+        "pegs",
+        "readings",
+        "--particle-diameter",
+        "5e-3",
+        "--trials",
+        "500",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v.as_array().unwrap().len(), 8);
+
+    let out = segflow(&["pegs", "dem"]);
+    assert_eq!(out.status.code(), Some(2));
+}
