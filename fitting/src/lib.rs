@@ -2,3 +2,18 @@
 //!
 //! Fits the continuum segregation model to measured or simulated profiles, shows where it
 //! fails and which physical effect is missing.
+//!
+//! - [`data`]: datasets (`dataset.toml` + profile CSV), loaded and checked.
+
+// Dense numerical kernels index several arrays with the same loop variable.
+#![allow(clippy::needless_range_loop)]
+
+pub mod data;
+
+pub use data::{DataError, Dataset, Profiles, Row};
+pub mod engine;
+mod linalg;
+pub mod lm;
+pub mod problem;
+pub mod residuals;
+pub mod stats;

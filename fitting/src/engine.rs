@@ -1,0 +1,481 @@
+//! The multi-start weighted least-squares engine, independent of the physics.
+//!
+//! 1. Screening: `chi^2` at the caller's informed starts, the parameters' defaults and a Halton
+//!    low-discrepancy set over the whole box (optimiser coordinates, so log-scaled parameters
+//!    are sampled uniformly in decades). One model evaluation per point, in parallel.
+//! 2. Polishing: bounded Levenberg-Marquardt ([`crate::lm`]) from the most promising starts
+//!    (informed starts first, then the best screened points that are not near an earlier
+//!    one), in order; it stops early once two runs agree on the minimum.
+//! 3. Uncertainty at the best minimum: the Jacobian `J` of the weighted residuals,
+//!    `Cov(u) = s (J^T J)^{-1}` with `s = max(1, chi^2_red)` (see [`RawFit::cov_scale`]); a
+//!    parameter on a bound is held fixed and gets no variance.
+
+use crate::lm::BoundedLevenbergMarquardt;
+use crate::problem::{Forward, ModelOutput, Residuals};
+use argmin::core::{Executor, Jacobian, State};
+use rayon::prelude::*;
+
+/// Settings of the multi-start least-squares engine.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EngineOptions {
+    /// Screened Halton points per free parameter (default 8).
+    pub screen_per_param: usize,
+    /// Most Levenberg-Marquardt runs (default 4).
+    pub max_polish: usize,
+    /// Iteration limit of each run (default 60).
+    pub max_iters: u64,
+    /// Finite-difference step in optimiser coordinates (default 1e-4: about 0.01 % of a
+    /// log-scaled parameter; well above the solver's own error, so derivatives are not noise).
+    pub fd_step: f64,
+    /// Two minima whose `chi^2` agree to this relative tolerance are the same (default 1e-6).
+    pub agree_rtol: f64,
+}
+
+impl Default for EngineOptions {
+    fn default() -> Self {
+        Self {
+            screen_per_param: 8,
+            max_polish: 4,
+            max_iters: 60,
+            fd_step: 1e-4,
+            agree_rtol: 1e-6,
+        }
+    }
+}
+
+/// Where a parameter ended relative to its box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Bound {
+    /// On the lower bound.
+    Lower,
+    /// On the upper bound.
+    Upper,
+}
+
+/// The best minimum found, in optimiser coordinates, with its local uncertainty.
+#[derive(Debug, Clone)]
+pub struct RawFit {
+    /// Optimiser coordinates of the minimum.
+    pub u: Vec<f64>,
+    /// Natural parameter values.
+    pub params: Vec<f64>,
+    /// `chi^2` at the minimum.
+    pub chi2: f64,
+    /// Weighted residuals `(model - data) / c_err`, flattened `[time][bin]`.
+    pub residuals: Vec<f64>,
+    /// Model output at the minimum.
+    pub output: ModelOutput,
+    /// Which parameters ended on a bound.
+    pub at_bound: Vec<Option<Bound>>,
+    /// Which parameters the data do not determine (a null direction of `J^T J`).
+    pub undetermined: Vec<bool>,
+    /// Covariance in optimiser coordinates (zero rows/columns for parameters on a bound).
+    pub cov_u: Vec<Vec<f64>>,
+    /// The factor `s = max(1, chi^2_red)` applied to `(J^T J)^{-1}`: with trusted `c_err` and an
+    /// adequate model `s = 1`; when the model misfits, the intervals widen with it instead of
+    /// pretending a precision the misfit denies.
+    pub cov_scale: f64,
+    /// Model evaluations spent.
+    pub evaluations: usize,
+    /// Levenberg-Marquardt runs made.
+    pub polish_runs: usize,
+    /// Whether the best run ended by its convergence test (not the iteration limit).
+    pub converged: bool,
+}
+
+/// Why a fit failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum EngineError {
+    /// The model could not be evaluated at any start.
+    #[error(
+        "the model could not be evaluated at any of the {tried} starting points (first failure: {first})"
+    )]
+    NoFeasibleStart {
+        /// Starting points tried.
+        tried: usize,
+        /// The first failure message.
+        first: String,
+    },
+    /// The optimiser failed.
+    #[error("the optimiser failed: {0}")]
+    Optimiser(String),
+    /// More parameters than fitted values.
+    #[error("{params} parameters cannot be fitted to {points} values")]
+    TooFewPoints {
+        /// Number of parameters.
+        params: usize,
+        /// Number of fitted values.
+        points: usize,
+    },
+}
+
+/// The `k`-th Halton point (k >= 1) in `dim` dimensions, components in (0, 1).
+fn halton(k: usize, dim: usize) -> Vec<f64> {
+    const PRIMES: [usize; 12] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37];
+    (0..dim)
+        .map(|d| {
+            let b = PRIMES[d % PRIMES.len()];
+            let (mut f, mut r, mut i) = (1.0, 0.0, k);
+            while i > 0 {
+                f /= b as f64;
+                r += f * (i % b) as f64;
+                i /= b;
+            }
+            r
+        })
+        .collect()
+}
+
+/// Maps `x` in (0, 1) to a screening point (optimiser coordinates) of parameter `s`.
+///
+/// A log-scaled parameter is sampled uniformly in `ln p` over its bounds. A signed parameter
+/// with a wide range (`beta` in `[-1e4, 1e4]`) is sampled uniformly in `asinh(p / scale)`,
+/// `scale = |default|` (or a millionth of the range when the default is 0): linear near zero,
+/// logarithmic in the tails, so values of 1, 10 and 1000 are all visited.
+fn screen_point(s: &crate::problem::ParamInfo, x: f64) -> f64 {
+    if s.log_scale {
+        let (lo, hi) = s.internal_bounds();
+        return lo + x * (hi - lo);
+    }
+    let scale = signed_scale(s);
+    let (zl, zh) = ((s.lower / scale).asinh(), (s.upper / scale).asinh());
+    (scale * (zl + x * (zh - zl)).sinh()).clamp(s.lower, s.upper)
+}
+
+/// The inverse of [`screen_point`]: where optimiser coordinate `u` lies in (0, 1).
+fn screen_fraction(s: &crate::problem::ParamInfo, u: f64) -> f64 {
+    let (lo, hi) = s.internal_bounds();
+    if s.log_scale {
+        return (u - lo) / (hi - lo).max(f64::MIN_POSITIVE);
+    }
+    let scale = signed_scale(s);
+    let (zl, zh) = ((s.lower / scale).asinh(), (s.upper / scale).asinh());
+    ((u / scale).asinh() - zl) / (zh - zl).max(f64::MIN_POSITIVE)
+}
+
+fn signed_scale(s: &crate::problem::ParamInfo) -> f64 {
+    s.default
+        .abs()
+        .max(1e-6 * (s.upper - s.lower).abs())
+        .max(f64::MIN_POSITIVE)
+}
+
+/// Fits `forward` to `observed +- sigma` (flattened over the fitted times and bins).
+/// `informed` are starting points in natural units (for example a simpler model's estimates);
+/// they are tried first.
+pub fn fit<F: Forward>(
+    forward: &F,
+    observed: &[f64],
+    sigma: &[f64],
+    informed: &[Vec<f64>],
+    opts: &EngineOptions,
+) -> Result<RawFit, EngineError> {
+    let specs = forward.params();
+    let p = specs.len();
+    if p >= observed.len() {
+        return Err(EngineError::TooFewPoints {
+            params: p,
+            points: observed.len(),
+        });
+    }
+    let (lower, upper): (Vec<f64>, Vec<f64>) = specs.iter().map(|s| s.internal_bounds()).unzip();
+    let clamp = |u: Vec<f64>| -> Vec<f64> {
+        u.into_iter()
+            .enumerate()
+            .map(|(i, x)| x.clamp(lower[i], upper[i]))
+            .collect()
+    };
+    let res = Residuals {
+        forward,
+        observed,
+        sigma,
+        fd_step: opts.fd_step,
+        evaluations: std::sync::atomic::AtomicUsize::new(0),
+    };
+    // Starts: informed, default, Halton.
+    let mut starts: Vec<Vec<f64>> = informed
+        .iter()
+        .filter(|v| v.len() == p)
+        .map(|v| {
+            clamp(
+                specs
+                    .iter()
+                    .zip(v)
+                    .map(|(s, &x)| s.to_internal(x))
+                    .collect(),
+            )
+        })
+        .collect();
+    let n_informed = starts.len() + 1;
+    starts.push(clamp(
+        specs.iter().map(|s| s.to_internal(s.default)).collect(),
+    ));
+    for k in 1..=opts.screen_per_param * p {
+        let h = halton(k, p);
+        starts.push(
+            specs
+                .iter()
+                .zip(&h)
+                .map(|(s, &x)| screen_point(s, x))
+                .collect(),
+        );
+    }
+    let screened: Vec<f64> = starts.par_iter().map(|u| res.chi2(u)).collect();
+    if screened.iter().all(|c| !c.is_finite()) {
+        let first = forward
+            .evaluate(&res.natural(&starts[0]))
+            .err()
+            .unwrap_or_default();
+        return Err(EngineError::NoFeasibleStart {
+            tried: starts.len(),
+            first,
+        });
+    }
+    // Polishing order: informed starts and the default first, then screened points by chi^2.
+    let mut order: Vec<usize> = (0..n_informed)
+        .filter(|&i| screened[i].is_finite())
+        .collect();
+    let mut rest: Vec<usize> = (n_informed..starts.len())
+        .filter(|&i| screened[i].is_finite())
+        .collect();
+    rest.sort_by(|&a, &b| screened[a].total_cmp(&screened[b]).then(a.cmp(&b)));
+    let span: Vec<f64> = (0..p).map(|i| (upper[i] - lower[i]).max(1e-300)).collect();
+    let near = |a: &[f64], b: &[f64]| {
+        (0..p).all(|i| {
+            (screen_fraction(&specs[i], a[i]) - screen_fraction(&specs[i], b[i])).abs() < 0.05
+        })
+    };
+    for i in rest {
+        if !order.iter().any(|&j| near(&starts[i], &starts[j])) {
+            order.push(i);
+        }
+    }
+    let mut best: Option<(Vec<f64>, f64, bool)> = None;
+    let mut minima: Vec<f64> = Vec::new();
+    let mut polish_runs = 0;
+    for &i in order.iter() {
+        if polish_runs >= opts.max_polish {
+            break;
+        }
+        // Skip screened points far worse than the best minimum already found.
+        if let Some((_, bc, _)) = &best
+            && i >= n_informed
+            && screened[i] > 4.0 * bc + 100.0
+        {
+            continue;
+        }
+        polish_runs += 1;
+        let solver = BoundedLevenbergMarquardt::new(lower.clone(), upper.clone());
+        let run = Executor::new(&res, solver)
+            .configure(|s| s.param(starts[i].clone()).max_iters(opts.max_iters))
+            .run()
+            .map_err(|e| EngineError::Optimiser(e.to_string()))?;
+        let state = run.state();
+        let cost = state.get_best_cost();
+        let converged = matches!(
+            state.get_termination_reason(),
+            Some(argmin::core::TerminationReason::SolverConverged)
+        );
+        let u = state
+            .get_best_param()
+            .cloned()
+            .unwrap_or_else(|| starts[i].clone());
+        let agrees = minima
+            .iter()
+            .any(|&m| (m - cost).abs() <= opts.agree_rtol * m.max(1.0));
+        minima.push(cost);
+        if best.as_ref().is_none_or(|(_, bc, _)| cost < *bc) {
+            best = Some((u, cost, converged));
+        }
+        let best_cost = best.as_ref().map(|b| b.1).unwrap_or(f64::INFINITY);
+        if agrees && (cost - best_cost).abs() <= opts.agree_rtol * best_cost.max(1.0) {
+            break;
+        }
+    }
+    let (u, _, converged) = best.ok_or_else(|| EngineError::Optimiser("no run made".into()))?;
+    let residuals = res
+        .residuals(&u)
+        .ok_or_else(|| EngineError::Optimiser("the model fails at the minimum".into()))?;
+    let chi2: f64 = residuals.iter().map(|r| r * r).sum();
+    let params = res.natural(&u);
+    let output = forward
+        .evaluate(&params)
+        .map_err(|e| EngineError::Optimiser(format!("the model fails at the minimum: {e}")))?;
+    let at_bound: Vec<Option<Bound>> = (0..p)
+        .map(|i| {
+            let tol = 1e-8 * span[i];
+            if u[i] <= lower[i] + tol {
+                Some(Bound::Lower)
+            } else if u[i] >= upper[i] - tol {
+                Some(Bound::Upper)
+            } else {
+                None
+            }
+        })
+        .collect();
+    let dof = (observed.len() - p) as f64;
+    let cov_scale = (chi2 / dof).max(1.0);
+    let free: Vec<usize> = (0..p).filter(|&i| at_bound[i].is_none()).collect();
+    let mut cov_u = vec![vec![0.0; p]; p];
+    let mut undetermined = vec![false; p];
+    if !free.is_empty() {
+        let jac = (&res)
+            .jacobian(&u)
+            .map_err(|e| EngineError::Optimiser(e.to_string()))?;
+        let a: Vec<Vec<f64>> = free
+            .iter()
+            .map(|&i| {
+                free.iter()
+                    .map(|&j| jac.iter().map(|row| row[i] * row[j]).sum())
+                    .collect()
+            })
+            .collect();
+        let (inv, und) = crate::linalg::spd_inverse(&a, 1e-12);
+        for (a_, &i) in free.iter().enumerate() {
+            undetermined[i] = und[a_];
+            for (b_, &j) in free.iter().enumerate() {
+                cov_u[i][j] = cov_scale * inv[a_][b_];
+            }
+        }
+    }
+    let evaluations = res.evaluations.load(std::sync::atomic::Ordering::Relaxed);
+    Ok(RawFit {
+        u,
+        params,
+        chi2,
+        residuals,
+        output,
+        at_bound,
+        undetermined,
+        cov_u,
+        cov_scale,
+        evaluations,
+        polish_runs,
+        converged,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::ParamInfo;
+
+    /// c(t) = a (1 - exp(-t / b)) at 40 times: a narrow, curved valley in (a, b).
+    struct Saturating {
+        params: Vec<ParamInfo>,
+        t: Vec<f64>,
+    }
+    impl Forward for Saturating {
+        fn params(&self) -> &[ParamInfo] {
+            &self.params
+        }
+        fn evaluate(&self, p: &[f64]) -> Result<ModelOutput, String> {
+            let c: Vec<f64> = self
+                .t
+                .iter()
+                .map(|t| p[0] * (1.0 - (-t / p[1]).exp()))
+                .collect();
+            Ok(ModelOutput {
+                c: vec![c],
+                min_c: 0.0,
+                max_c: 1.0,
+            })
+        }
+    }
+
+    fn model(lower_a: f64) -> Saturating {
+        Saturating {
+            params: vec![
+                ParamInfo {
+                    name: "a".into(),
+                    default: 1.0,
+                    lower: lower_a,
+                    upper: 100.0,
+                    log_scale: true,
+                },
+                ParamInfo {
+                    name: "b".into(),
+                    default: 1.0,
+                    lower: 1e-3,
+                    upper: 1e3,
+                    log_scale: true,
+                },
+            ],
+            t: (1..=40).map(|i| i as f64 * 0.5).collect(),
+        }
+    }
+
+    #[test]
+    fn recovers_parameters_and_their_uncertainty_from_a_far_start() {
+        let m = model(1e-2);
+        let truth = [0.6, 7.0];
+        let obs = m.evaluate(&truth).unwrap().c.concat();
+        let sigma = vec![0.01; obs.len()];
+        let f = fit(&m, &obs, &sigma, &[], &EngineOptions::default()).unwrap();
+        assert!((f.params[0] - 0.6).abs() < 1e-6, "{:?}", f.params);
+        assert!((f.params[1] - 7.0).abs() < 1e-5, "{:?}", f.params);
+        assert!(f.chi2 < 1e-8);
+        // Noise-free data: chi2_red < 1 so the covariance is the unscaled (J^T J)^-1.
+        assert_eq!(f.cov_scale, 1.0);
+        assert!(f.cov_u[0][0] > 0.0 && f.cov_u[1][1] > 0.0);
+        assert!(f.at_bound.iter().all(|b| b.is_none()));
+    }
+
+    #[test]
+    fn covariance_matches_the_linear_theory() {
+        // For a model linear in its parameter, (J^T J)^-1 is exact: c = a t, sigma = 0.1
+        // gives Var(a) = sigma^2 / sum t^2; in u = ln a, Var(u) = Var(a) / a^2.
+        struct Lin(Vec<ParamInfo>);
+        impl Forward for Lin {
+            fn params(&self) -> &[ParamInfo] {
+                &self.0
+            }
+            fn evaluate(&self, p: &[f64]) -> Result<ModelOutput, String> {
+                Ok(ModelOutput {
+                    c: vec![(1..=10).map(|t| p[0] * t as f64).collect()],
+                    min_c: 0.0,
+                    max_c: 1.0,
+                })
+            }
+        }
+        let m = Lin(vec![ParamInfo {
+            name: "a".into(),
+            default: 1.0,
+            lower: 1e-3,
+            upper: 1e3,
+            log_scale: false,
+        }]);
+        // Data exactly on a line, so chi^2 = 0 and no scaling.
+        let obs: Vec<f64> = (1..=10).map(|t| 2.0 * t as f64).collect();
+        let f = fit(&m, &obs, &[0.1; 10], &[], &EngineOptions::default()).unwrap();
+        let sum_t2: f64 = (1..=10).map(|t| (t * t) as f64).sum();
+        let var = 0.01 / sum_t2;
+        assert!((f.params[0] - 2.0).abs() < 1e-8);
+        assert!(
+            (f.cov_u[0][0] / var - 1.0).abs() < 1e-3,
+            "{} vs {var}",
+            f.cov_u[0][0]
+        );
+    }
+
+    #[test]
+    fn a_parameter_pushed_past_its_bound_is_reported_on_it() {
+        // Truth a = 0.6 but a >= 1 is enforced: a ends on its lower bound.
+        let m = model(1.0);
+        let obs = m.evaluate(&[0.6, 7.0]).unwrap().c.concat();
+        let f = fit(
+            &m,
+            &obs,
+            &vec![0.01; obs.len()],
+            &[],
+            &EngineOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(f.at_bound[0], Some(Bound::Lower));
+        assert_eq!(f.at_bound[1], None);
+        assert_eq!(f.cov_u[0][0], 0.0);
+        assert!(f.cov_u[1][1] > 0.0);
+    }
+}

@@ -1,0 +1,171 @@
+//! The least-squares problem: a forward model, its parameters in the coordinates the optimiser
+//! works in, and the weighted residuals as an argmin [`Operator`] with a finite-difference
+//! [`Jacobian`].
+//!
+//! Residual `i` is `r_i = (m_i(p) - c_i) / c_err_i`, so `chi^2 = sum r_i^2`. Positive parameters
+//! declared `log_scale` are optimised as `u = ln p` (their ranges span decades: k_D can be 100x
+//! the seed's value and beta in the hundreds); the others as `u = p`. Bounds are boxes in `u`.
+
+use argmin::core::{Error as ArgminError, Jacobian, Operator};
+use rayon::prelude::*;
+
+/// One free parameter as the optimiser sees it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ParamInfo {
+    /// Name (`beta`, `alpha`, `k_D`, ...).
+    pub name: String,
+    /// Starting value in natural units.
+    pub default: f64,
+    /// Lower bound in natural units.
+    pub lower: f64,
+    /// Upper bound in natural units.
+    pub upper: f64,
+    /// Optimise `ln p` instead of `p` (requires `lower > 0`).
+    pub log_scale: bool,
+}
+
+impl ParamInfo {
+    /// Natural value -> optimiser coordinate.
+    pub fn to_internal(&self, p: f64) -> f64 {
+        if self.log_scale { p.ln() } else { p }
+    }
+
+    /// Optimiser coordinate -> natural value.
+    pub fn to_natural(&self, u: f64) -> f64 {
+        if self.log_scale { u.exp() } else { u }
+    }
+
+    /// Bounds in optimiser coordinates.
+    pub fn internal_bounds(&self) -> (f64, f64) {
+        (self.to_internal(self.lower), self.to_internal(self.upper))
+    }
+}
+
+/// What a forward model returns for one parameter vector.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelOutput {
+    /// Model bin averages `c[time][bin]` at the fitted times (every time after the initial one).
+    pub c: Vec<Vec<f64>>,
+    /// Smallest concentration anywhere in the solution (cells and time steps).
+    pub min_c: f64,
+    /// Largest concentration anywhere in the solution.
+    pub max_c: f64,
+}
+
+/// A model that predicts the fitted profiles from a parameter vector (natural units).
+///
+/// [`crate::ContinuumForward`] implements it with the continuum solver; tests use analytic
+/// stand-ins.
+pub trait Forward: Sync {
+    /// The free parameters, in the order of the parameter vector.
+    fn params(&self) -> &[ParamInfo];
+    /// The model values at the fitted times, or why the model cannot be evaluated there.
+    fn evaluate(&self, params: &[f64]) -> Result<ModelOutput, String>;
+}
+
+/// The weighted residuals of a forward model against observed values, in optimiser coordinates.
+pub struct Residuals<'a, F: Forward> {
+    /// The forward model.
+    pub forward: &'a F,
+    /// Observed values, flattened `[time][bin]` over the fitted times.
+    pub observed: &'a [f64],
+    /// Their standard deviations, same layout.
+    pub sigma: &'a [f64],
+    /// Finite-difference step in optimiser coordinates.
+    pub fd_step: f64,
+    /// Model evaluations made through this object.
+    pub evaluations: std::sync::atomic::AtomicUsize,
+}
+
+/// Residual value used when the model cannot be evaluated (keeps the optimiser away).
+pub(crate) const FAILED_RESIDUAL: f64 = 1e6;
+
+impl<F: Forward> Residuals<'_, F> {
+    /// Natural parameter values of an optimiser-coordinate vector.
+    pub fn natural(&self, u: &[f64]) -> Vec<f64> {
+        self.forward
+            .params()
+            .iter()
+            .zip(u)
+            .map(|(p, &x)| p.to_natural(x))
+            .collect()
+    }
+
+    /// Weighted residuals at optimiser coordinates `u`, or `None` when the model fails there.
+    pub fn residuals(&self, u: &[f64]) -> Option<Vec<f64>> {
+        self.evaluations
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let out = self.forward.evaluate(&self.natural(u)).ok()?;
+        let r: Vec<f64> = out
+            .c
+            .iter()
+            .flatten()
+            .zip(self.observed)
+            .zip(self.sigma)
+            .map(|((m, o), s)| (m - o) / s)
+            .collect();
+        (r.len() == self.observed.len() && r.iter().all(|x| x.is_finite())).then_some(r)
+    }
+
+    /// `chi^2` at `u` (infinite when the model fails).
+    pub fn chi2(&self, u: &[f64]) -> f64 {
+        self.residuals(u)
+            .map(|r| r.iter().map(|x| x * x).sum())
+            .unwrap_or(f64::INFINITY)
+    }
+}
+
+impl<F: Forward> Operator for &Residuals<'_, F> {
+    type Param = Vec<f64>;
+    type Output = Vec<f64>;
+
+    fn apply(&self, u: &Self::Param) -> Result<Self::Output, ArgminError> {
+        Ok(self
+            .residuals(u)
+            .unwrap_or_else(|| vec![FAILED_RESIDUAL; self.observed.len()]))
+    }
+}
+
+impl<F: Forward> Jacobian for &Residuals<'_, F> {
+    type Param = Vec<f64>;
+    /// `J[i][j] = d r_i / d u_j`, by rows.
+    type Jacobian = Vec<Vec<f64>>;
+
+    /// Forward differences of step `fd_step` in optimiser coordinates (backward where the step
+    /// would cross the upper bound); the columns are evaluated in parallel and assembled in
+    /// order.
+    fn jacobian(&self, u: &Self::Param) -> Result<Self::Jacobian, ArgminError> {
+        let r0 = self
+            .residuals(u)
+            .ok_or_else(|| argmin::core::ArgminError::PotentialBug {
+                text: "Jacobian requested where the model fails".into(),
+            })?;
+        let params = self.forward.params();
+        let cols: Vec<Option<Vec<f64>>> = (0..u.len())
+            .into_par_iter()
+            .map(|j| {
+                let (_, hi) = params[j].internal_bounds();
+                let h = if u[j] + self.fd_step > hi {
+                    -self.fd_step
+                } else {
+                    self.fd_step
+                };
+                let mut v = u.clone();
+                v[j] += h;
+                self.residuals(&v)
+                    .map(|r| r.iter().zip(&r0).map(|(a, b)| (a - b) / h).collect())
+            })
+            .collect();
+        let n = r0.len();
+        let mut jac = vec![vec![0.0; u.len()]; n];
+        for (j, col) in cols.into_iter().enumerate() {
+            let col = col.ok_or_else(|| argmin::core::ArgminError::PotentialBug {
+                text: format!("model fails next to the current point (parameter {j})"),
+            })?;
+            for i in 0..n {
+                jac[i][j] = col[i];
+            }
+        }
+        Ok(jac)
+    }
+}
