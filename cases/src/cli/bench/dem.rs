@@ -1,21 +1,138 @@
-//! `segflow bench dem`.
+//! `segflow bench dem`: DEM throughput on the peer benchmark chute.
+//!
+//! The same periodic chute as the LIGGGHTS deck `bench_chute.in`: the embedded steady state
+//! `data.t6s` tiled 2 x 2 (17,496 spheres, 648 of them the frozen base), `hertz_restitution`
+//! e = 0.5, mu = 0.5, E = 5 MPa, nu = 0.3, dt = 1.3e-5 s, skin 1 mm, flat walls at z = 0 and
+//! z = 0.2 m. Untimed warm-up (default 2,000 steps, rebuilds the contact history), then the
+//! timed steps (default 20,000); reported as particle-steps per second (frozen base counted,
+//! as in LIGGGHTS' figure), on 1 thread and on all threads.
 
-use crate::cli::NotBuilt;
+use crate::cli::UsageError;
+use crate::cli::output::{print_json, table};
+use anyhow::Context;
 use clap::Args;
+use dem::setup::chute::{ChuteSetup, chute_builder, chute_data};
+use serde::Serialize;
+use std::time::Instant;
 
 /// Arguments of `segflow bench dem`.
 #[derive(Debug, Args)]
 pub struct DemBenchArgs {
-    /// Arguments (this benchmark is not built yet).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    /// Timed steps (the peer benchmark uses 20000; use e.g. 1000 for a quick run).
+    #[arg(long, default_value_t = 20_000)]
+    pub steps: u64,
+    /// Untimed warm-up steps before the timed ones.
+    #[arg(long, default_value_t = 2_000)]
+    pub warmup: u64,
+    /// Tiling of the 20 d x 10 d chute cell along x and y (2 = the 17,496-sphere benchmark).
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=16))]
+    pub tile: u64,
+    /// Thread counts to run (default: 1 and all cores).
+    #[arg(long, value_delimiter = ',')]
+    pub threads: Vec<usize>,
+    /// One JSON document on stdout instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One timed run.
+#[derive(Debug, Serialize)]
+pub struct DemBenchRun {
+    /// rayon threads.
+    pub threads: usize,
+    /// Spheres (free and frozen base).
+    pub particles: usize,
+    /// Timed steps.
+    pub steps: u64,
+    /// Wall time of the timed steps [s].
+    pub seconds: f64,
+    /// particles x steps / seconds.
+    pub particle_steps_per_s: f64,
+    /// Neighbour-list builds during the timed steps.
+    pub neighbour_builds: u64,
+    /// Centre-of-mass streamwise velocity of the flowing spheres at the end [m/s].
+    pub vx_cm: f64,
 }
 
 /// Runs `segflow bench dem`.
-pub fn run(_args: DemBenchArgs) -> anyhow::Result<()> {
-    Err(NotBuilt {
-        what: "bench dem",
-        detail: "the benchmarked capability is not built yet",
+pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
+    if args.steps == 0 {
+        return Err(UsageError("--steps must be >= 1".into()).into());
     }
-    .into())
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut threads = args.threads.clone();
+    if threads.is_empty() {
+        threads.push(1);
+        if all > 1 {
+            threads.push(all);
+        }
+    }
+    if threads.iter().any(|&t| t == 0) {
+        return Err(UsageError("--threads must be >= 1".into()).into());
+    }
+    let data = chute_data(args.tile as usize, args.tile as usize)
+        .context("reading the embedded chute state")?;
+    let mut runs = Vec::new();
+    for &t in &threads {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .context("building the thread pool")?;
+        let r = pool.install(|| -> anyhow::Result<DemBenchRun> {
+            let mut sys = chute_builder(&data, &ChuteSetup::default())?
+                .build()
+                .context("building the chute")?;
+            sys.run(args.warmup, &mut []).context("warm-up")?;
+            let b0 = sys.neighbour_builds();
+            let t0 = Instant::now();
+            sys.run(args.steps, &mut []).context("timed run")?;
+            let seconds = t0.elapsed().as_secs_f64();
+            let p = sys.particles();
+            let (mut mv, mut m) = (0.0, 0.0);
+            for k in 0..p.len() {
+                if !p.is_wall(k) {
+                    mv += p.mass[k] * p.velocity[k].x;
+                    m += p.mass[k];
+                }
+            }
+            Ok(DemBenchRun {
+                threads: t,
+                particles: p.len(),
+                steps: args.steps,
+                seconds,
+                particle_steps_per_s: p.len() as f64 * args.steps as f64 / seconds,
+                neighbour_builds: sys.neighbour_builds() - b0,
+                vx_cm: mv / m,
+            })
+        })?;
+        runs.push(r);
+    }
+    if args.json {
+        print_json(&runs)?;
+    } else {
+        let mut rows = vec![vec![
+            "threads".to_string(),
+            "particles".into(),
+            "steps".into(),
+            "seconds".into(),
+            "particle-steps/s".into(),
+            "per thread".into(),
+            "list builds".into(),
+            "vx_cm (m/s)".into(),
+        ]];
+        for r in &runs {
+            rows.push(vec![
+                r.threads.to_string(),
+                r.particles.to_string(),
+                r.steps.to_string(),
+                format!("{:.2}", r.seconds),
+                format!("{:.3e}", r.particle_steps_per_s),
+                format!("{:.3e}", r.particle_steps_per_s / r.threads as f64),
+                r.neighbour_builds.to_string(),
+                format!("{:.4}", r.vx_cm),
+            ]);
+        }
+        print!("{}", table(&rows));
+    }
+    Ok(())
 }

@@ -1,0 +1,193 @@
+//! Normal force models.
+//!
+//! All models use the overlap alpha [m], the effective radius R* and modulus E* of
+//! [`crate::material::PairMaterial`], and the normal relative velocity `v_n = -d alpha/dt`
+//! (negative while approaching). The force is positive when repulsive.
+
+use super::geometry::ContactGeometry;
+use super::history::PlasticMemory;
+use crate::material::PairMaterial;
+
+/// `2 sqrt(5/6)`, the prefactor of the LIGGGHTS/Tsuji Hertz damping.
+pub(crate) const TWO_SQRT_5_6: f64 = 1.825_741_858_350_553_8;
+
+/// Choice of the normal contact law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum NormalModel {
+    /// `elastic` (seed eqs. 2.7-2.11; Hertz 1882, damping after Oden & Martins 1985):
+    /// `F_n = k_n alpha^{3/2} - gamma_n alpha v_n`, `k_n = 4/3 E* sqrt(R*)` [N/m^1.5],
+    /// `gamma_n` [Pa s] from the materials (seed default `0.0015 s * E/(1 - nu^2)`).
+    /// The restitution coefficient falls with impact speed (damping/elastic force ~ v^{3/5}).
+    Elastic,
+    /// `plastic` (seed eqs. 2.12-2.14; Thornton 1997, Thornton & Ning 1998): Hertz up to the
+    /// yield force `F_y = pi^3 p_y^3 R*^2 / (6 E*^2)` with `p_y = 1.6 sigma_y`, then the linear
+    /// loading `F = F_y + k_y (alpha - alpha_y)`, `k_y = 3/2 F_y/alpha_y`; unloading and
+    /// reloading on the Hertz curve of the flattened contact,
+    /// `F = 4/3 E* sqrt(R_p) (alpha - alpha_p)^{3/2}` with `R_p = R* Rbar` of eq. 2.14 and
+    /// `alpha_p` fixed by `F(alpha_max) = F_max`, up to `F_max`, beyond which plastic
+    /// loading continues. No viscous damping: e = 1 below the yield velocity.
+    Plastic,
+    /// `hertz_restitution` (LIGGGHTS `model hertz` default; Tsuji et al. 1992 form):
+    /// `F_n = k_n alpha - gamma_n v_n`, `k_n = 4/3 E* sqrt(R* alpha)`,
+    /// `gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*)`, `S_n = 2 E* sqrt(R* alpha)`,
+    /// `beta = ln e / sqrt(ln^2 e + pi^2)`: gives the target restitution e at any speed.
+    HertzRestitution,
+    /// `linear` spring-dashpot (Cundall & Strack 1979): `F_n = k alpha - gamma v_n`,
+    /// `gamma = -2 beta sqrt(m* k)` (exact restitution e); tangential stiffness
+    /// `k_t = tangential_ratio * k`.
+    Linear {
+        /// Normal spring stiffness k [N/m], > 0.
+        stiffness: f64,
+        /// Tangential to normal stiffness ratio (2/7 is common), > 0.
+        tangential_ratio: f64,
+    },
+}
+
+impl NormalModel {
+    /// The model's name as used in case files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            NormalModel::Elastic => "elastic",
+            NormalModel::Plastic => "plastic",
+            NormalModel::HertzRestitution => "hertz_restitution",
+            NormalModel::Linear { .. } => "linear",
+        }
+    }
+
+    /// Whether the model keeps plastic memory per contact.
+    pub fn needs_plastic_memory(&self) -> bool {
+        matches!(self, NormalModel::Plastic)
+    }
+}
+
+/// Result of a normal-force evaluation.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NormalOut {
+    /// Normal force (positive repulsive) [N].
+    pub force: f64,
+    /// Contact radius `a = sqrt(R* alpha)` [m].
+    pub contact_radius: f64,
+}
+
+/// Evaluates the normal force of `model` on contact `g`.
+#[inline(always)]
+pub(crate) fn normal_force(
+    model: &NormalModel,
+    pm: &PairMaterial,
+    g: &ContactGeometry,
+    plastic: Option<&mut PlasticMemory>,
+) -> NormalOut {
+    let alpha = g.overlap;
+    let a = (g.r_eff * alpha).sqrt();
+    let force = match *model {
+        NormalModel::HertzRestitution => {
+            let kn = (4.0 / 3.0) * pm.e_star * a;
+            let sn = 2.0 * pm.e_star * a;
+            let gamma = -TWO_SQRT_5_6 * pm.beta * (sn * g.m_eff).sqrt();
+            kn * alpha - gamma * g.normal_velocity
+        }
+        NormalModel::Elastic => {
+            // k_n alpha^{3/2} = 4/3 E* sqrt(R*) alpha^{3/2} = 4/3 E* a alpha
+            (4.0 / 3.0) * pm.e_star * a * alpha - pm.damping * alpha * g.normal_velocity
+        }
+        NormalModel::Linear { stiffness, .. } => {
+            let gamma = -2.0 * pm.beta * (g.m_eff * stiffness).sqrt();
+            stiffness * alpha - gamma * g.normal_velocity
+        }
+        NormalModel::Plastic => {
+            let mem = plastic.expect("plastic memory allocated for the plastic model");
+            plastic_force(pm, g.r_eff, alpha, a, mem)
+        }
+    };
+    NormalOut {
+        force,
+        contact_radius: a,
+    }
+}
+
+/// Elasto-plastic normal force with memory update (see [`NormalModel::Plastic`]).
+#[inline]
+pub(crate) fn plastic_force(
+    pm: &PairMaterial,
+    r_eff: f64,
+    alpha: f64,
+    a: f64,
+    mem: &mut PlasticMemory,
+) -> f64 {
+    let hertz = (4.0 / 3.0) * pm.e_star * a * alpha;
+    if !mem.yielded() {
+        let fy = pm.yield_force(r_eff);
+        if hertz <= fy {
+            if alpha > mem.alpha_max {
+                mem.alpha_max = alpha;
+                mem.f_max = hertz;
+            }
+            return hertz;
+        }
+        // first yield: alpha_y from F_y = k_n alpha_y^{3/2}
+        let f = yield_line(pm, r_eff, fy, alpha);
+        update_unloading(pm, r_eff, fy, alpha, f, mem);
+        return f;
+    }
+    if alpha >= mem.alpha_max {
+        let fy = pm.yield_force(r_eff);
+        let f = yield_line(pm, r_eff, fy, alpha);
+        update_unloading(pm, r_eff, fy, alpha, f, mem);
+        f
+    } else if alpha > mem.alpha_p {
+        let x = alpha - mem.alpha_p;
+        mem.k_p * x * x.sqrt()
+    } else {
+        0.0
+    }
+}
+
+/// Plastic loading line `F_y + k_y (alpha - alpha_y)`, `k_y = 3/2 F_y / alpha_y` (seed eq. 2.12).
+#[inline]
+fn yield_line(pm: &PairMaterial, r_eff: f64, fy: f64, alpha: f64) -> f64 {
+    let kn = (4.0 / 3.0) * pm.e_star * r_eff.sqrt();
+    let alpha_y = (fy / kn).powf(2.0 / 3.0);
+    fy + 1.5 * fy / alpha_y * (alpha - alpha_y)
+}
+
+/// New unloading curve after plastic loading to (alpha_max, F_max) (seed eq. 2.14).
+#[inline]
+fn update_unloading(
+    pm: &PairMaterial,
+    r_eff: f64,
+    fy: f64,
+    alpha_max: f64,
+    f_max: f64,
+    mem: &mut PlasticMemory,
+) {
+    let rbar = fy / f_max * ((2.0 * f_max + fy) / (3.0 * fy)).powf(1.5);
+    let k_p = (4.0 / 3.0) * pm.e_star * (r_eff * rbar).sqrt();
+    mem.alpha_max = alpha_max;
+    mem.f_max = f_max;
+    mem.k_p = k_p;
+    mem.alpha_p = alpha_max - (f_max / k_p).powf(2.0 / 3.0);
+}
+
+/// Recoverable elastic energy stored in the normal spring [J].
+pub(crate) fn normal_elastic_energy(
+    model: &NormalModel,
+    pm: &PairMaterial,
+    r_eff: f64,
+    alpha: f64,
+    plastic: Option<&PlasticMemory>,
+) -> f64 {
+    match *model {
+        NormalModel::Elastic | NormalModel::HertzRestitution => {
+            (8.0 / 15.0) * pm.e_star * r_eff.sqrt() * alpha.powf(2.5)
+        }
+        NormalModel::Linear { stiffness, .. } => 0.5 * stiffness * alpha * alpha,
+        NormalModel::Plastic => match plastic {
+            Some(m) if m.yielded() => {
+                let x = (alpha - m.alpha_p).max(0.0);
+                0.4 * m.k_p * x.powf(2.5)
+            }
+            _ => (8.0 / 15.0) * pm.e_star * r_eff.sqrt() * alpha.powf(2.5),
+        },
+    }
+}

@@ -1,0 +1,324 @@
+//! The Verlet (neighbour) list: a half list of pairs `(i, j)`, `i < j`, sorted by `(i, j)`,
+//! stored CSR-like (rows by `i`), with the periodic image of each pair and the contact history
+//! per entry. The list holds every pair closer than `R_i + R_j + skin` and is rebuilt when a
+//! particle has moved more than `skin / 2` since the last build; histories are carried over
+//! by merging the old and the new sorted lists.
+
+use super::grid::Grid;
+use crate::boundary::SimBox;
+use crate::contact::PlasticMemory;
+use crate::particles::ParticleKind;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// The 27 image shifts `s * L` (s in {-1, 0, 1}^3), index `(s_x+1)*9 + (s_y+1)*3 + (s_z+1)`.
+pub(crate) fn shift_table(sbox: &SimBox) -> [Vector3<f64>; 27] {
+    let l = sbox.lengths();
+    let mut t = [Vector3::zeros(); 27];
+    for (idx, e) in t.iter_mut().enumerate() {
+        let s = [
+            (idx / 9) as f64 - 1.0,
+            ((idx / 3) % 3) as f64 - 1.0,
+            (idx % 3) as f64 - 1.0,
+        ];
+        *e = Vector3::new(s[0] * l[0], s[1] * l[1], s[2] * l[2]);
+    }
+    t
+}
+
+/// The neighbour list with its contact histories.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct PairList {
+    /// First particle of each pair.
+    pub i: Vec<u32>,
+    /// Second particle of each pair (> i).
+    pub j: Vec<u32>,
+    /// Image shift index of each pair: `d = x_i - x_j - shift`.
+    pub shift: Vec<u8>,
+    /// Row starts: pairs of particle `k` as first are `row_start[k]..row_start[k+1]`.
+    pub row_start: Vec<u32>,
+    /// Tangential spring force on i per pair [N] (zero: no contact).
+    pub spring: Vec<Vector3<f64>>,
+    /// Plastic memory per pair (empty unless the plastic model is used).
+    pub plastic: Vec<PlasticMemory>,
+}
+
+impl PairList {
+    /// Number of pairs.
+    pub fn len(&self) -> usize {
+        self.i.len()
+    }
+
+    /// Sort key of pair `p`.
+    #[inline]
+    pub fn key(&self, p: usize) -> u64 {
+        ((self.i[p] as u64) << 32) | self.j[p] as u64
+    }
+}
+
+/// Finds all pairs closer than `R_i + R_j + skin` (wall-wall pairs excluded), sorted by key.
+pub(crate) fn find_pairs(
+    grid: &Grid,
+    sbox: &SimBox,
+    pos: &[Vector3<f64>],
+    radius: &[f64],
+    kind: &[ParticleKind],
+    skin: f64,
+) -> Vec<(u64, u8)> {
+    let l = sbox.lengths();
+    let per = sbox.periodic;
+    let is_wall = |k: usize| matches!(kind[k], ParticleKind::Wall { .. });
+    // minimum image: returns (squared distance, shift index) of x_a - x_b
+    let image = |a: usize, b: usize| -> (f64, u8) {
+        let mut d = pos[a] - pos[b];
+        let mut idx = 0usize;
+        for k in 0..3 {
+            let mut s = 0i32;
+            if per[k] {
+                if d[k] > 0.5 * l[k] {
+                    s = 1;
+                } else if d[k] < -0.5 * l[k] {
+                    s = -1;
+                }
+                d[k] -= s as f64 * l[k];
+            }
+            idx = idx * 3 + (s + 1) as usize;
+        }
+        (d.norm_squared(), idx as u8)
+    };
+    let n_levels = grid.levels.len();
+    let mut pairs: Vec<(u64, u8)> = Vec::new();
+    for (li, level) in grid.levels.iter().enumerate() {
+        let found: Vec<(u64, u8)> = level
+            .nonempty
+            .par_iter()
+            .flat_map_iter(|&cell| {
+                let mut out = Vec::new();
+                let items = level.cell_items(cell);
+                if items.is_empty() {
+                    return out.into_iter();
+                }
+                let c0 = level.coords(sbox, &pos[items[0] as usize]);
+                let mut st = [0u32; 27];
+                let ns = level.stencil(sbox, c0, &mut st);
+                for &iu in items {
+                    let i = iu as usize;
+                    let wi = is_wall(i);
+                    let ri = radius[i] + skin;
+                    for &nc in &st[..ns] {
+                        for &ju in level.cell_items(nc) {
+                            let j = ju as usize;
+                            if j <= i || (wi && is_wall(j)) {
+                                continue;
+                            }
+                            let (d2, s) = image(i, j);
+                            let cut = ri + radius[j];
+                            if d2 < cut * cut {
+                                out.push((((i as u64) << 32) | j as u64, s));
+                            }
+                        }
+                    }
+                    // partners in larger levels
+                    for big in &grid.levels[li + 1..n_levels] {
+                        let cb = big.coords(sbox, &pos[i]);
+                        let mut sb = [0u32; 27];
+                        let nb = big.stencil(sbox, cb, &mut sb);
+                        for &bc in &sb[..nb] {
+                            for &ju in big.cell_items(bc) {
+                                let j = ju as usize;
+                                if wi && is_wall(j) {
+                                    continue;
+                                }
+                                let (d2, s) = image(i, j);
+                                let cut = ri + radius[j];
+                                if d2 < cut * cut {
+                                    if i < j {
+                                        out.push((((i as u64) << 32) | j as u64, s));
+                                    } else {
+                                        out.push((((j as u64) << 32) | i as u64, 26 - s));
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+                out.into_iter()
+            })
+            .collect();
+        pairs.extend(found);
+    }
+    pairs.par_sort_unstable_by_key(|p| p.0);
+    pairs
+}
+
+/// Builds the new list from sorted `pairs`, carrying over the histories of `old` (whose
+/// keys, after `remap` of old particle indices to new ones, are matched with the new keys).
+pub(crate) fn build_list(
+    n: usize,
+    pairs: &[(u64, u8)],
+    old: &PairList,
+    remap: Option<&[u32]>,
+    plastic: bool,
+) -> PairList {
+    let m = pairs.len();
+    let mut list = PairList {
+        i: Vec::with_capacity(m),
+        j: Vec::with_capacity(m),
+        shift: Vec::with_capacity(m),
+        row_start: vec![0; n + 1],
+        spring: vec![Vector3::zeros(); m],
+        plastic: if plastic {
+            vec![PlasticMemory::default(); m]
+        } else {
+            Vec::new()
+        },
+    };
+    for &(key, s) in pairs {
+        let i = (key >> 32) as u32;
+        list.i.push(i);
+        list.j.push(key as u32);
+        list.shift.push(s);
+        list.row_start[i as usize + 1] += 1;
+    }
+    for k in 0..n {
+        list.row_start[k + 1] += list.row_start[k];
+    }
+    // old histories that are active, keyed by new indices
+    let mut carried: Vec<(u64, Vector3<f64>, PlasticMemory)> = (0..old.len())
+        .filter(|&p| {
+            old.spring[p] != Vector3::zeros()
+                || (plastic && old.plastic.get(p).is_some_and(|m| m.f_max > 0.0))
+        })
+        .map(|p| {
+            let (a, b) = (old.i[p], old.j[p]);
+            let pm = if plastic {
+                old.plastic.get(p).copied().unwrap_or_default()
+            } else {
+                PlasticMemory::default()
+            };
+            match remap {
+                None => (old.key(p), old.spring[p], pm),
+                Some(r) => {
+                    let (na, nb) = (r[a as usize], r[b as usize]);
+                    if na < nb {
+                        (((na as u64) << 32) | nb as u64, old.spring[p], pm)
+                    } else {
+                        // the spring is the force on the first particle: flip with the order
+                        (((nb as u64) << 32) | na as u64, -old.spring[p], pm)
+                    }
+                }
+            }
+        })
+        .collect();
+    if remap.is_some() {
+        carried.par_sort_unstable_by_key(|c| c.0);
+    }
+    let mut q = 0usize;
+    for (key, spring, pm) in carried {
+        while q < m && pairs[q].0 < key {
+            q += 1;
+        }
+        if q < m && pairs[q].0 == key {
+            list.spring[q] = spring;
+            if plastic {
+                list.plastic[q] = pm;
+            }
+        }
+    }
+    list
+}
+
+/// Block size of the fixed particle blocks used for deterministic reductions [particles].
+pub(crate) const BLOCK: usize = 256;
+
+/// The split of particles (and their rows of pairs) into contiguous ranges processed in
+/// parallel, and the bookkeeping for pairs whose second particle lies in a later range.
+///
+/// Ranges are unions of whole [`BLOCK`]s, balanced by number of pairs. A pair whose both
+/// particles lie in the same range is accumulated directly; a *cross* pair (`j` in a later
+/// range) is evaluated first into a buffer slot; its range adds it to `i` in row order and the
+/// range of `j` adds it (as `incoming`) before its own pairs. The floating-point summation
+/// order of every particle is then that of a serial loop over the sorted list, whatever the
+/// number of ranges, so results are bitwise independent of the thread count.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Partition {
+    /// The number of ranges asked for (the thread count).
+    pub want: usize,
+    /// Particle ranges `[start, end)`.
+    pub ranges: Vec<(usize, usize)>,
+    /// Cross pair indices (in pair order), grouped by the range of `i`.
+    pub cross: Vec<u32>,
+    /// Start of each range's cross pairs in `cross` (len ranges + 1).
+    pub cross_start: Vec<usize>,
+    /// Incoming entries `(particle, slot)` sorted by (particle, pair), grouped by range.
+    pub incoming: Vec<(u32, u32)>,
+    /// Start of each range's incoming entries (len ranges + 1).
+    pub incoming_start: Vec<usize>,
+}
+
+impl Partition {
+    /// Splits `n` particles of `list` into at most `want` ranges.
+    pub fn new(n: usize, list: &PairList, want: usize) -> Self {
+        let n_blocks = n.div_ceil(BLOCK).max(1);
+        let r = want.clamp(1, n_blocks);
+        let mut ranges = Vec::with_capacity(r);
+        let total = list.len() as f64 + n as f64;
+        let mut start = 0usize;
+        for t in 0..r {
+            let end = if t + 1 == r {
+                n
+            } else {
+                // first block boundary where the work (pairs + particles) reaches (t+1)/r
+                let target = total * (t + 1) as f64 / r as f64;
+                let mut b = start / BLOCK + 1;
+                while b < n_blocks
+                    && (list.row_start[(b * BLOCK).min(n)] as f64 + (b * BLOCK) as f64) < target
+                {
+                    b += 1;
+                }
+                (b * BLOCK).min(n)
+            };
+            if end > start {
+                ranges.push((start, end));
+                start = end;
+            }
+        }
+        let mut range_of = vec![0u32; n];
+        for (t, &(a, b)) in ranges.iter().enumerate() {
+            range_of[a..b].iter_mut().for_each(|x| *x = t as u32);
+        }
+        let mut cross = Vec::new();
+        let mut cross_start = vec![0usize];
+        let mut inc: Vec<(u32, u32, u32)> = Vec::new(); // (j, pair, slot)
+        for &(a, b) in &ranges {
+            let p0 = list.row_start[a] as usize;
+            let p1 = list.row_start[b] as usize;
+            for p in p0..p1 {
+                let j = list.j[p] as usize;
+                if j >= b {
+                    inc.push((j as u32, p as u32, cross.len() as u32));
+                    cross.push(p as u32);
+                }
+            }
+            cross_start.push(cross.len());
+        }
+        inc.sort_unstable_by_key(|e| ((e.0 as u64) << 32) | e.1 as u64);
+        let mut incoming = Vec::with_capacity(inc.len());
+        let mut incoming_start = vec![0usize; ranges.len() + 1];
+        for &(j, _, slot) in &inc {
+            incoming.push((j, slot));
+            incoming_start[range_of[j as usize] as usize + 1] += 1;
+        }
+        for t in 0..ranges.len() {
+            incoming_start[t + 1] += incoming_start[t];
+        }
+        Self {
+            want,
+            ranges,
+            cross,
+            cross_start,
+            incoming,
+            incoming_start,
+        }
+    }
+}

@@ -1,0 +1,1288 @@
+//! The simulation: [`SystemBuilder`] (set-up and validation), [`System`] (`step`, `run`,
+//! energies, snapshots).
+//!
+//! Parallel scheme (bitwise identical results for any thread count): the half neighbour list
+//! is sorted by `(i, j)` and particles are split into contiguous ranges (see
+//! `detection::verlet::Partition`). Each step runs three parallel passes: (1) half kick and
+//! drift per fixed block of particles; (A) the pairs that cross from one range into a later
+//! one are evaluated into per-pair buffer slots; (B) per range, forces start from the
+//! incoming buffered pairs, then the range's own pairs are evaluated and accumulated directly
+//! in list order, plane walls and gravity are added and the second half kick applied. Every
+//! particle thus sums its contributions in the order of a serial loop over the sorted list.
+//! Reductions (maximum displacement, first offending particle) are order-independent (max,
+//! min); sums used in bookkeeping are per fixed block of particles and then added in block
+//! order.
+
+use crate::boundary::SimBox;
+use crate::contact::{self, ContactForce, ContactGeometry, ContactLaw, PlasticMemory};
+use crate::detection::grid::Grid;
+use crate::detection::verlet::{self, BLOCK, PairList, Partition};
+use crate::error::{DemError, Result, invalid};
+use crate::integrate::{DEFAULT_RAYLEIGH_FRACTION, rayleigh_time};
+use crate::material::{Material, MaterialId, MaterialTable};
+use crate::observe::{Energy, Observer};
+use crate::particles::{ParticleKind, Particles, Sphere};
+use crate::walls::{Motion, MotionId, Plane};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+type V3 = Vector3<f64>;
+
+/// How wall particles enter the effective mass `m*` of their contacts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WallMass {
+    /// Infinitely heavy (`m* = m` of the free particle): right for prescribed motion.
+    #[default]
+    Infinite,
+    /// Their nominal mass from density and radius (`m* = m_1 m_2/(m_1 + m_2)`), as LIGGGHTS
+    /// does for spheres that are simply not integrated (a frozen rough base).
+    Nominal,
+}
+
+/// Numerical parameters of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Parameters {
+    /// Time step [s].
+    pub dt: f64,
+    /// Verlet skin [m]: pairs closer than `R_i + R_j + skin` are listed; the list is rebuilt
+    /// when a particle moved more than `skin / 2`.
+    pub skin: f64,
+    /// Largest allowed overlap as a fraction of the smaller radius (guard), default 0.5.
+    pub overlap_limit: f64,
+    /// Reorder particles spatially every this many list builds (0: never), default 10.
+    pub reorder_interval: u64,
+    /// How wall particles enter `m*`.
+    pub wall_mass: WallMass,
+}
+
+/// Builder of a [`System`].
+///
+/// ```
+/// use dem::{ContactLaw, Material, SimBox, Sphere, SystemBuilder};
+/// let mut b = SystemBuilder::new(SimBox::new([0.0; 3], [0.1, 0.1, 0.1], [true, true, false]));
+/// let glass = b.material(Material::new(5e6, 0.3, 2500.0)).unwrap();
+/// b.contact_law(ContactLaw::hertz_restitution()).gravity([0.0, 0.0, -9.81]);
+/// b.add_sphere(Sphere::new([0.05, 0.05, 0.05], 1e-3, glass));
+/// let mut sys = b.build().unwrap();
+/// sys.run(10, &mut []).unwrap();
+/// assert!(sys.time() > 0.0);
+/// ```
+#[derive(Debug, Clone)]
+pub struct SystemBuilder {
+    sbox: SimBox,
+    materials: MaterialTable,
+    law: ContactLaw,
+    gravity: V3,
+    planes: Vec<Plane>,
+    motions: Vec<Motion>,
+    spheres: Vec<(Sphere, ParticleKind)>,
+    dt: Option<f64>,
+    rayleigh_fraction: f64,
+    force_time_step: bool,
+    skin: Option<f64>,
+    overlap_limit: f64,
+    reorder_interval: u64,
+    wall_mass: WallMass,
+}
+
+impl SystemBuilder {
+    /// A builder for a system in `sbox` with the seed's `elastic` law, no gravity, time step
+    /// 1/4 of the Rayleigh time.
+    pub fn new(sbox: SimBox) -> Self {
+        Self {
+            sbox,
+            materials: MaterialTable::new(),
+            law: ContactLaw::default(),
+            gravity: V3::zeros(),
+            planes: Vec::new(),
+            motions: vec![Motion::Fixed],
+            spheres: Vec::new(),
+            dt: None,
+            rayleigh_fraction: DEFAULT_RAYLEIGH_FRACTION,
+            force_time_step: false,
+            skin: None,
+            overlap_limit: 0.5,
+            reorder_interval: 10,
+            wall_mass: WallMass::Infinite,
+        }
+    }
+
+    /// Adds a material (validated) and returns its id.
+    pub fn material(&mut self, m: Material) -> Result<MaterialId> {
+        self.materials.add(m)
+    }
+
+    /// The material table (e.g. to override a pair with [`MaterialTable::set_pair`]).
+    pub fn materials_mut(&mut self) -> &mut MaterialTable {
+        &mut self.materials
+    }
+
+    /// Sets the contact law.
+    pub fn contact_law(&mut self, law: ContactLaw) -> &mut Self {
+        self.law = law;
+        self
+    }
+
+    /// Sets gravity [m/s^2], any direction.
+    pub fn gravity(&mut self, g: [f64; 3]) -> &mut Self {
+        self.gravity = V3::from(g);
+        self
+    }
+
+    /// Sets the time step [s]; refused at `build` if larger than the Rayleigh fraction times
+    /// the Rayleigh time unless [`Self::force_time_step`] is set.
+    pub fn time_step(&mut self, dt: f64) -> &mut Self {
+        self.dt = Some(dt);
+        self
+    }
+
+    /// Sets the fraction of the Rayleigh time used as default time step and as the limit
+    /// (default 1/4, the seed's choice).
+    pub fn rayleigh_fraction(&mut self, f: f64) -> &mut Self {
+        self.rayleigh_fraction = f;
+        self
+    }
+
+    /// Accepts a time step above the Rayleigh limit.
+    pub fn force_time_step(&mut self, force: bool) -> &mut Self {
+        self.force_time_step = force;
+        self
+    }
+
+    /// Sets the Verlet skin [m] (default half the smallest radius).
+    pub fn skin(&mut self, skin: f64) -> &mut Self {
+        self.skin = Some(skin);
+        self
+    }
+
+    /// Sets the overlap guard: the largest overlap as a fraction of the smaller radius.
+    pub fn overlap_limit(&mut self, f: f64) -> &mut Self {
+        self.overlap_limit = f;
+        self
+    }
+
+    /// Spatial reordering every `n` list builds (0: never).
+    pub fn reorder_interval(&mut self, n: u64) -> &mut Self {
+        self.reorder_interval = n;
+        self
+    }
+
+    /// How wall particles enter the effective mass of their contacts.
+    pub fn wall_mass(&mut self, w: WallMass) -> &mut Self {
+        self.wall_mass = w;
+        self
+    }
+
+    /// Registers a prescribed motion for wall particles; id 0 is [`Motion::Fixed`].
+    pub fn add_motion(&mut self, m: Motion) -> MotionId {
+        self.motions.push(m);
+        (self.motions.len() - 1) as MotionId
+    }
+
+    /// Adds an analytic plane wall.
+    pub fn add_plane(&mut self, p: Plane) -> &mut Self {
+        self.planes.push(p);
+        self
+    }
+
+    /// Adds a free sphere; returns its stable id.
+    pub fn add_sphere(&mut self, s: Sphere) -> u64 {
+        self.spheres.push((s, ParticleKind::Free));
+        (self.spheres.len() - 1) as u64
+    }
+
+    /// Adds a wall sphere following motion `motion` (0 = fixed); returns its stable id.
+    pub fn add_wall_sphere(&mut self, s: Sphere, motion: MotionId) -> u64 {
+        self.spheres.push((s, ParticleKind::Wall { motion }));
+        (self.spheres.len() - 1) as u64
+    }
+
+    /// Number of spheres added so far.
+    pub fn len(&self) -> usize {
+        self.spheres.len()
+    }
+
+    /// Whether no sphere was added.
+    pub fn is_empty(&self) -> bool {
+        self.spheres.is_empty()
+    }
+
+    /// Validates everything and builds the system (neighbour list and initial forces).
+    pub fn build(self) -> Result<System> {
+        self.sbox.validate()?;
+        self.law.validate()?;
+        if self.materials.is_empty() {
+            return Err(invalid("materials", 0, "at least one material"));
+        }
+        if self.spheres.is_empty() {
+            return Err(invalid("particles", 0, "at least one sphere"));
+        }
+        if self.spheres.len() >= u32::MAX as usize / 2 {
+            return Err(invalid("particles", self.spheres.len(), "fewer than 2^31"));
+        }
+        if !self.gravity.iter().all(|g| g.is_finite()) {
+            return Err(invalid("gravity", format!("{:?}", self.gravity), "finite"));
+        }
+        if !(self.rayleigh_fraction > 0.0 && self.rayleigh_fraction <= 1.0) {
+            return Err(invalid(
+                "rayleigh_fraction",
+                self.rayleigh_fraction,
+                "(0, 1]",
+            ));
+        }
+        if !(self.overlap_limit > 0.0 && self.overlap_limit.is_finite()) {
+            return Err(invalid("overlap_limit", self.overlap_limit, "finite, > 0"));
+        }
+        for (k, m) in self.motions.iter().enumerate() {
+            m.validate(k)?;
+        }
+        for (k, p) in self.planes.iter().enumerate() {
+            p.validate(k, self.materials.len())?;
+        }
+        let n = self.spheres.len();
+        let mut p = Particles::default();
+        let mut t_r = f64::INFINITY;
+        let mut r_min = f64::INFINITY;
+        for (k, (s, kind)) in self.spheres.iter().enumerate() {
+            if !(s.radius.is_finite() && s.radius > 0.0) {
+                return Err(invalid(
+                    format!("particle[{k}].radius"),
+                    s.radius,
+                    "finite, > 0 m",
+                ));
+            }
+            if s.material as usize >= self.materials.len() {
+                return Err(invalid(
+                    format!("particle[{k}].material"),
+                    s.material,
+                    "an existing material id",
+                ));
+            }
+            if let ParticleKind::Wall { motion } = kind
+                && *motion as usize >= self.motions.len()
+            {
+                return Err(invalid(
+                    format!("particle[{k}].motion"),
+                    motion,
+                    "a registered motion id",
+                ));
+            }
+            let all = s
+                .position
+                .iter()
+                .chain(&s.velocity)
+                .chain(&s.angular_velocity);
+            if !all.clone().all(|v| v.is_finite()) {
+                return Err(invalid(
+                    format!("particle[{k}]"),
+                    "non-finite",
+                    "finite position and velocities",
+                ));
+            }
+            let mat = self.materials.get(s.material);
+            let mass = mat.density * 4.0 / 3.0 * std::f64::consts::PI * s.radius.powi(3);
+            let free = matches!(kind, ParticleKind::Free);
+            p.id.push(k as u64);
+            p.position.push(V3::from(s.position));
+            p.velocity.push(V3::from(s.velocity));
+            p.angular_velocity.push(V3::from(s.angular_velocity));
+            p.force.push(V3::zeros());
+            p.torque.push(V3::zeros());
+            p.radius.push(s.radius);
+            p.mass.push(mass);
+            p.inertia.push(0.4 * mass * s.radius * s.radius);
+            p.inv_contact_mass
+                .push(if free || self.wall_mass == WallMass::Nominal {
+                    1.0 / mass
+                } else {
+                    0.0
+                });
+            p.material.push(s.material);
+            p.species.push(s.species);
+            p.kind.push(*kind);
+            p.reference_position.push(V3::from(s.position));
+            p.image.push([0; 3]);
+            t_r = t_r.min(rayleigh_time(mat, s.radius));
+            r_min = r_min.min(s.radius);
+        }
+        // free particles must start inside the box along non-periodic axes
+        for k in 0..n {
+            if !p.is_wall(k) {
+                for ax in 0..3 {
+                    let x = p.position[k][ax];
+                    if !self.sbox.periodic[ax] && (x < self.sbox.lo[ax] || x > self.sbox.hi[ax]) {
+                        return Err(invalid(
+                            format!("particle[{k}].position[{ax}]"),
+                            x,
+                            &format!(
+                                "inside the box [{}, {}]",
+                                self.sbox.lo[ax], self.sbox.hi[ax]
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        let limit = self.rayleigh_fraction * t_r;
+        let dt = match self.dt {
+            None => limit,
+            Some(dt) => {
+                if !(dt.is_finite() && dt > 0.0) {
+                    return Err(invalid("time_step", dt, "finite, > 0 s"));
+                }
+                if dt > limit && !self.force_time_step {
+                    return Err(DemError::TimeStepTooLarge {
+                        requested: dt,
+                        limit,
+                        rayleigh: t_r,
+                        fraction: self.rayleigh_fraction,
+                    });
+                }
+                dt
+            }
+        };
+        let skin = self.skin.unwrap_or(0.5 * r_min);
+        if !(skin.is_finite() && skin > 0.0) {
+            return Err(invalid("skin", skin, "finite, > 0 m"));
+        }
+        let grid = Grid::new(&self.sbox, &p.radius, skin);
+        let cutoff = grid.max_cutoff(skin);
+        for ax in 0..3 {
+            let l = self.sbox.hi[ax] - self.sbox.lo[ax];
+            if self.sbox.periodic[ax] && l < 2.0 * cutoff {
+                return Err(DemError::BoxTooSmall {
+                    axis: ax,
+                    length: l,
+                    cutoff,
+                });
+            }
+        }
+        let plastic = self.law.normal.needs_plastic_memory();
+        let np = self.planes.len();
+        let mut sys = System {
+            index_of_id: (0..n as u32).collect(),
+            ref_pos: p.position.clone(),
+            p,
+            materials: self.materials,
+            law: self.law,
+            sbox: self.sbox,
+            gravity: self.gravity,
+            planes: self.planes,
+            motions: self.motions,
+            params: Parameters {
+                dt,
+                skin,
+                overlap_limit: self.overlap_limit,
+                reorder_interval: self.reorder_interval,
+                wall_mass: self.wall_mass,
+            },
+            time: 0.0,
+            step: 0,
+            list: PairList::default(),
+            plane_spring: vec![V3::zeros(); n * np],
+            plane_plastic: if plastic {
+                vec![PlasticMemory::default(); n * np]
+            } else {
+                Vec::new()
+            },
+            n_builds: 0,
+            wall_work: 0.0,
+            initial_energy: 0.0,
+            grid,
+            partition: Partition::default(),
+            shifts: verlet::shift_table(&self.sbox),
+            cross_buf: Vec::new(),
+            block_work: Vec::new(),
+        };
+        sys.rebuild();
+        sys.compute_forces(false)?;
+        sys.initial_energy = sys.mechanical_energy();
+        Ok(sys)
+    }
+}
+
+/// A running DEM simulation.
+#[derive(Debug, Clone)]
+pub struct System {
+    pub(crate) p: Particles,
+    pub(crate) materials: MaterialTable,
+    pub(crate) law: ContactLaw,
+    pub(crate) sbox: SimBox,
+    pub(crate) gravity: V3,
+    pub(crate) planes: Vec<Plane>,
+    pub(crate) motions: Vec<Motion>,
+    pub(crate) params: Parameters,
+    pub(crate) time: f64,
+    pub(crate) step: u64,
+    pub(crate) list: PairList,
+    pub(crate) ref_pos: Vec<V3>,
+    pub(crate) plane_spring: Vec<V3>,
+    pub(crate) plane_plastic: Vec<PlasticMemory>,
+    pub(crate) index_of_id: Vec<u32>,
+    pub(crate) n_builds: u64,
+    pub(crate) wall_work: f64,
+    pub(crate) initial_energy: f64,
+    // derived state (not checkpointed)
+    pub(crate) grid: Grid,
+    pub(crate) partition: Partition,
+    pub(crate) shifts: [V3; 27],
+    pub(crate) cross_buf: Vec<Option<ContactForce>>,
+    pub(crate) block_work: Vec<f64>,
+}
+
+/// What the per-range passes report (all order-independent: minima).
+#[derive(Debug, Clone, Copy)]
+struct Report {
+    bad_pair: u64,
+    bad_plane: u64,
+    non_finite: u64,
+}
+
+impl Report {
+    const NONE: Report = Report {
+        bad_pair: u64::MAX,
+        bad_plane: u64::MAX,
+        non_finite: u64::MAX,
+    };
+    fn merge(a: Report, b: Report) -> Report {
+        Report {
+            bad_pair: a.bad_pair.min(b.bad_pair),
+            bad_plane: a.bad_plane.min(b.bad_plane),
+            non_finite: a.non_finite.min(b.non_finite),
+        }
+    }
+}
+
+/// Read-only data of the force passes.
+struct Ctx<'a> {
+    pos: &'a [V3],
+    radius: &'a [f64],
+    icm: &'a [f64],
+    mat: &'a [MaterialId],
+    kind: &'a [ParticleKind],
+    mass: &'a [f64],
+    inertia: &'a [f64],
+    lj: &'a [u32],
+    lshift: &'a [u8],
+    row_start: &'a [u32],
+    shifts: &'a [V3; 27],
+    materials: &'a MaterialTable,
+    law: &'a ContactLaw,
+    plane_state: &'a [(Plane, V3, V3)],
+    gravity: V3,
+    dt: f64,
+    hist_dt: f64,
+    overlap_limit: f64,
+    plastic: bool,
+}
+
+impl Ctx<'_> {
+    /// Evaluates pair (i, j); `None` when not in contact (history reset).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn pair(
+        &self,
+        p: usize,
+        i: usize,
+        j: usize,
+        vi: V3,
+        vj: V3,
+        wi: V3,
+        wj: V3,
+        spring: &mut V3,
+        plastic: Option<&mut PlasticMemory>,
+        bad: &mut u64,
+    ) -> Option<ContactForce> {
+        let d = self.pos[i] - self.pos[j] - self.shifts[self.lshift[p] as usize];
+        let ri = self.radius[i];
+        let rj = self.radius[j];
+        let rs = ri + rj;
+        let d2 = d.norm_squared();
+        if d2 >= rs * rs {
+            *spring = V3::zeros();
+            if let Some(m) = plastic {
+                *m = PlasticMemory::default();
+            }
+            return None;
+        }
+        let dist = d2.sqrt();
+        let m_eff = 1.0 / (self.icm[i] + self.icm[j]);
+        let g = ContactGeometry::new(d, dist, ri, rj, m_eff, vi, vj, wi, wj);
+        if g.overlap > self.overlap_limit * ri.min(rj) && (p as u64) < *bad {
+            *bad = p as u64;
+        }
+        let pm = self.materials.pair(self.mat[i], self.mat[j]);
+        Some(contact::evaluate(
+            self.law,
+            pm,
+            &g,
+            spring,
+            plastic,
+            self.hist_dt,
+        ))
+    }
+}
+
+/// Mutable per-range data of pass B.
+struct RangeMut<'a> {
+    start: usize,
+    end: usize,
+    pair0: usize,
+    force: &'a mut [V3],
+    torque: &'a mut [V3],
+    vel: &'a mut [V3],
+    omega: &'a mut [V3],
+    spring: &'a mut [V3],
+    plastic: &'a mut [PlasticMemory],
+    plane_spring: &'a mut [V3],
+    plane_plastic: &'a mut [PlasticMemory],
+    work: &'a mut [f64],
+    cross: &'a [u32],
+    cross0: usize,
+    incoming: &'a [(u32, u32)],
+}
+
+/// Splits `v` into consecutive pieces of the given lengths.
+fn split_lens<T>(mut v: &mut [T], lens: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
+    let mut out = Vec::new();
+    for l in lens {
+        let (a, b) = v.split_at_mut(l);
+        out.push(a);
+        v = b;
+    }
+    out
+}
+
+impl System {
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Number of steps done.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Time step [s].
+    pub fn dt(&self) -> f64 {
+        self.params.dt
+    }
+
+    /// Numerical parameters.
+    pub fn parameters(&self) -> &Parameters {
+        &self.params
+    }
+
+    /// The particle state (internal order; see [`Particles`]).
+    pub fn particles(&self) -> &Particles {
+        &self.p
+    }
+
+    /// Current internal index of the particle with stable id `id`.
+    pub fn index_of(&self, id: u64) -> usize {
+        self.index_of_id[id as usize] as usize
+    }
+
+    /// Sets the velocity and angular velocity of free particle `id`.
+    pub fn set_velocity(&mut self, id: u64, v: [f64; 3], w: [f64; 3]) {
+        let k = self.index_of(id);
+        self.p.velocity[k] = V3::from(v);
+        self.p.angular_velocity[k] = V3::from(w);
+    }
+
+    /// The box.
+    pub fn sim_box(&self) -> &SimBox {
+        &self.sbox
+    }
+
+    /// Gravity [m/s^2].
+    pub fn gravity(&self) -> V3 {
+        self.gravity
+    }
+
+    /// The materials.
+    pub fn materials(&self) -> &MaterialTable {
+        &self.materials
+    }
+
+    /// The contact law.
+    pub fn contact_law(&self) -> &ContactLaw {
+        &self.law
+    }
+
+    /// The plane walls.
+    pub fn planes(&self) -> &[Plane] {
+        &self.planes
+    }
+
+    /// Number of neighbour-list builds so far (the initial one included).
+    pub fn neighbour_builds(&self) -> u64 {
+        self.n_builds
+    }
+
+    /// Number of pairs in the neighbour list.
+    pub fn neighbour_pairs(&self) -> usize {
+        self.list.len()
+    }
+
+    /// Number of sphere-sphere contacts (overlapping pairs) at the current positions.
+    pub fn contact_count(&self) -> usize {
+        (0..self.list.len())
+            .filter(|&q| {
+                let (i, j) = (self.list.i[q] as usize, self.list.j[q] as usize);
+                let d = self.p.position[i]
+                    - self.p.position[j]
+                    - self.shifts[self.list.shift[q] as usize];
+                let rs = self.p.radius[i] + self.p.radius[j];
+                d.norm_squared() < rs * rs
+            })
+            .count()
+    }
+
+    /// Unwrapped position of internal particle `k` [m].
+    pub fn unwrapped_position(&self, k: usize) -> V3 {
+        let l = self.sbox.lengths();
+        let im = self.p.image[k];
+        self.p.position[k]
+            + V3::new(
+                im[0] as f64 * l[0],
+                im[1] as f64 * l[1],
+                im[2] as f64 * l[2],
+            )
+    }
+
+    /// Runs `n` steps, calling each observer every `observer.interval()` steps.
+    pub fn run(&mut self, n: u64, observers: &mut [&mut dyn Observer]) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+            for o in observers.iter_mut() {
+                let every = o.interval().max(1);
+                if self.step.is_multiple_of(every) {
+                    o.observe(self).map_err(|source| DemError::Observer {
+                        step: self.step,
+                        source,
+                    })?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Advances one time step (velocity Verlet, see [`crate::integrate`]).
+    pub fn step(&mut self) -> Result<()> {
+        let dt = self.params.dt;
+        let t_new = self.time + dt;
+        let half = 0.5 * dt;
+        let lengths = self.sbox.lengths();
+        let sbox = self.sbox;
+        let motions = &self.motions;
+        let p = &mut self.p;
+        let (force, torque, mass, inertia, kind) =
+            (&p.force, &p.torque, &p.mass, &p.inertia, &p.kind);
+        let (refp, image, ref_pos) = (&p.reference_position, &p.image, &self.ref_pos);
+        // pass 1: half kick + drift; walls to their prescribed state at t + dt
+        let (max_d2, bad) = (
+            p.position.par_chunks_mut(BLOCK),
+            p.velocity.par_chunks_mut(BLOCK),
+            p.angular_velocity.par_chunks_mut(BLOCK),
+        )
+            .into_par_iter()
+            .enumerate()
+            .map(|(b, (xs, vs, ws))| {
+                let mut md2 = 0.0f64;
+                let mut bad = (u64::MAX, 0usize);
+                for (o, ((x, v), w)) in xs
+                    .iter_mut()
+                    .zip(vs.iter_mut())
+                    .zip(ws.iter_mut())
+                    .enumerate()
+                {
+                    let k = b * BLOCK + o;
+                    match kind[k] {
+                        ParticleKind::Free => {
+                            *v += force[k] * (half / mass[k]);
+                            *w += torque[k] * (half / inertia[k]);
+                            *x += *v * dt;
+                            if !(x[0].is_finite() && x[1].is_finite() && x[2].is_finite()) {
+                                bad = bad.min((k as u64, 3));
+                            }
+                            for ax in 0..3 {
+                                if !sbox.periodic[ax]
+                                    && (x[ax] < sbox.lo[ax] || x[ax] > sbox.hi[ax])
+                                {
+                                    bad = bad.min((k as u64, ax));
+                                }
+                            }
+                        }
+                        ParticleKind::Wall { motion } => {
+                            let m = &motions[motion as usize];
+                            let im = image[k];
+                            let shift = V3::new(
+                                im[0] as f64 * lengths[0],
+                                im[1] as f64 * lengths[1],
+                                im[2] as f64 * lengths[2],
+                            );
+                            let xu = m.position(refp[k], t_new);
+                            *x = xu - shift;
+                            *v = m.velocity(xu, t_new);
+                            *w = m.angular_velocity();
+                        }
+                    }
+                    md2 = md2.max((*x - ref_pos[k]).norm_squared());
+                }
+                (md2, bad)
+            })
+            .reduce(|| (0.0, (u64::MAX, 0)), |a, b| (a.0.max(b.0), a.1.min(b.1)));
+        self.time = t_new;
+        self.step += 1;
+        if bad.0 != u64::MAX {
+            let k = bad.0 as usize;
+            let x = self.p.position[k];
+            return Err(if bad.1 == 3 || !x.iter().all(|c| c.is_finite()) {
+                DemError::NonFinite {
+                    id: self.p.id[k],
+                    quantity: "position",
+                    step: self.step,
+                    time: self.time,
+                }
+            } else {
+                let ax = bad.1;
+                DemError::LeftBox {
+                    id: self.p.id[k],
+                    axis: ax,
+                    coordinate: x[ax],
+                    lo: self.sbox.lo[ax],
+                    hi: self.sbox.hi[ax],
+                    step: self.step,
+                    time: self.time,
+                }
+            });
+        }
+        let half_skin = 0.5 * self.params.skin;
+        if max_d2 > half_skin * half_skin {
+            self.rebuild();
+        }
+        self.compute_forces(true)
+    }
+
+    /// Wraps positions, reorders particles if due, rebuilds grid and neighbour list
+    /// (carrying histories over) and the parallel partition.
+    pub(crate) fn rebuild(&mut self) {
+        let n = self.p.len();
+        for k in 0..n {
+            let (y, img) = self.sbox.wrap(self.p.position[k]);
+            if img != [0, 0, 0] {
+                self.p.position[k] = y;
+                let im = &mut self.p.image[k];
+                for ax in 0..3 {
+                    im[ax] += img[ax];
+                }
+            }
+        }
+        let reorder = self.params.reorder_interval > 0
+            && self.n_builds.is_multiple_of(self.params.reorder_interval);
+        self.n_builds += 1;
+        let mut remap: Option<Vec<u32>> = None;
+        if reorder {
+            let level = &self.grid.levels[0];
+            let mut keys: Vec<(u64, u32)> = (0..n)
+                .map(|k| {
+                    (
+                        level.linear(level.coords(&self.sbox, &self.p.position[k])) as u64,
+                        k as u32,
+                    )
+                })
+                .collect();
+            keys.sort_unstable();
+            let perm: Vec<u32> = keys.iter().map(|e| e.1).collect();
+            if perm.iter().enumerate().any(|(a, &b)| a as u32 != b) {
+                let mut inv = vec![0u32; n];
+                for (new, &old) in perm.iter().enumerate() {
+                    inv[old as usize] = new as u32;
+                }
+                self.p.permute(&perm);
+                let np = self.planes.len();
+                if np > 0 {
+                    self.plane_spring = perm
+                        .iter()
+                        .flat_map(|&o| {
+                            self.plane_spring[o as usize * np..(o as usize + 1) * np]
+                                .iter()
+                                .copied()
+                        })
+                        .collect();
+                    if !self.plane_plastic.is_empty() {
+                        self.plane_plastic = perm
+                            .iter()
+                            .flat_map(|&o| {
+                                self.plane_plastic[o as usize * np..(o as usize + 1) * np]
+                                    .iter()
+                                    .copied()
+                            })
+                            .collect();
+                    }
+                }
+                for k in 0..n {
+                    self.index_of_id[self.p.id[k] as usize] = k as u32;
+                }
+                self.grid = Grid::new(&self.sbox, &self.p.radius, self.params.skin);
+                remap = Some(inv);
+            }
+        }
+        self.grid.fill(&self.sbox, &self.p.position);
+        let pairs = verlet::find_pairs(
+            &self.grid,
+            &self.sbox,
+            &self.p.position,
+            &self.p.radius,
+            &self.p.kind,
+            self.params.skin,
+        );
+        let old = std::mem::take(&mut self.list);
+        self.list = verlet::build_list(
+            n,
+            &pairs,
+            &old,
+            remap.as_deref(),
+            self.law.normal.needs_plastic_memory(),
+        );
+        self.ref_pos.clone_from(&self.p.position);
+        self.partition = Partition::default();
+    }
+
+    /// Computes forces and torques at the current positions; with `kick`, applies the second
+    /// half kick. Without it (set-up), histories are evaluated with a zero increment.
+    pub(crate) fn compute_forces(&mut self, kick: bool) -> Result<()> {
+        let n = self.p.len();
+        let want = rayon::current_num_threads();
+        if self.partition.ranges.is_empty() || self.partition.want != want {
+            self.partition = Partition::new(n, &self.list, want);
+        }
+        let part = &self.partition;
+        let t = self.time;
+        let plane_state: Vec<(Plane, V3, V3)> = self
+            .planes
+            .iter()
+            .map(|pl| {
+                let (pt, v) = pl.state(t);
+                (*pl, pt, v)
+            })
+            .collect();
+        let plastic = self.law.normal.needs_plastic_memory();
+        let p = &mut self.p;
+        let ctx = Ctx {
+            pos: &p.position,
+            radius: &p.radius,
+            icm: &p.inv_contact_mass,
+            mat: &p.material,
+            kind: &p.kind,
+            mass: &p.mass,
+            inertia: &p.inertia,
+            lj: &self.list.j,
+            lshift: &self.list.shift,
+            row_start: &self.list.row_start,
+            shifts: &self.shifts,
+            materials: &self.materials,
+            law: &self.law,
+            plane_state: &plane_state,
+            gravity: self.gravity,
+            dt: self.params.dt,
+            hist_dt: if kick { self.params.dt } else { 0.0 },
+            overlap_limit: self.params.overlap_limit,
+            plastic,
+        };
+        let nr = part.ranges.len();
+        let pair_lens: Vec<usize> = part
+            .ranges
+            .iter()
+            .map(|&(a, b)| (self.list.row_start[b] - self.list.row_start[a]) as usize)
+            .collect();
+        // pass A: cross pairs into buffer slots
+        self.cross_buf.resize(part.cross.len(), None);
+        let mut report = Report::NONE;
+        if !part.cross.is_empty() {
+            let springs = split_lens(&mut self.list.spring, pair_lens.iter().copied());
+            let plastics: Vec<&mut [PlasticMemory]> = if plastic {
+                split_lens(&mut self.list.plastic, pair_lens.iter().copied())
+            } else {
+                (0..nr).map(|_| &mut [][..]).collect()
+            };
+            let bufs = split_lens(
+                &mut self.cross_buf,
+                (0..nr).map(|r| part.cross_start[r + 1] - part.cross_start[r]),
+            );
+            let (vel, omega, li) = (&p.velocity, &p.angular_velocity, &self.list.i);
+            let rs = &self.list.row_start;
+            report = springs
+                .into_par_iter()
+                .zip(plastics)
+                .zip(bufs)
+                .enumerate()
+                .map(|(r, ((spring, plas), buf))| {
+                    let pair0 = rs[part.ranges[r].0] as usize;
+                    let mut rep = Report::NONE;
+                    let slots = &part.cross[part.cross_start[r]..part.cross_start[r + 1]];
+                    for (slot, &pq) in buf.iter_mut().zip(slots) {
+                        let q = pq as usize;
+                        let (i, j) = (li[q] as usize, ctx.lj[q] as usize);
+                        let pm = if plastic {
+                            Some(&mut plas[q - pair0])
+                        } else {
+                            None
+                        };
+                        *slot = ctx.pair(
+                            q,
+                            i,
+                            j,
+                            vel[i],
+                            vel[j],
+                            omega[i],
+                            omega[j],
+                            &mut spring[q - pair0],
+                            pm,
+                            &mut rep.bad_pair,
+                        );
+                    }
+                    rep
+                })
+                .reduce(|| Report::NONE, Report::merge);
+        }
+        // pass B: per range
+        let lens: Vec<usize> = part.ranges.iter().map(|&(a, b)| b - a).collect();
+        let np = self.planes.len();
+        let forces = split_lens(&mut p.force, lens.iter().copied());
+        let torques = split_lens(&mut p.torque, lens.iter().copied());
+        let vels = split_lens(&mut p.velocity, lens.iter().copied());
+        let omegas = split_lens(&mut p.angular_velocity, lens.iter().copied());
+        let springs = split_lens(&mut self.list.spring, pair_lens.iter().copied());
+        let plastics: Vec<&mut [PlasticMemory]> = if plastic {
+            split_lens(&mut self.list.plastic, pair_lens.iter().copied())
+        } else {
+            (0..nr).map(|_| &mut [][..]).collect()
+        };
+        let pspr = split_lens(&mut self.plane_spring, lens.iter().map(|l| l * np));
+        let ppl: Vec<&mut [PlasticMemory]> = if plastic {
+            split_lens(&mut self.plane_plastic, lens.iter().map(|l| l * np))
+        } else {
+            (0..nr).map(|_| &mut [][..]).collect()
+        };
+        self.block_work.clear();
+        self.block_work.resize(n.div_ceil(BLOCK), 0.0);
+        let works = split_lens(
+            &mut self.block_work,
+            part.ranges
+                .iter()
+                .map(|&(a, b)| b.div_ceil(BLOCK) - a / BLOCK),
+        );
+        let mut ranges: Vec<RangeMut<'_>> = Vec::with_capacity(nr);
+        for (r, ((((((((f, tq), v), w), s), pl), ps), pp), wk)) in forces
+            .into_iter()
+            .zip(torques)
+            .zip(vels)
+            .zip(omegas)
+            .zip(springs)
+            .zip(plastics)
+            .zip(pspr)
+            .zip(ppl)
+            .zip(works)
+            .enumerate()
+        {
+            let (a, b) = part.ranges[r];
+            ranges.push(RangeMut {
+                start: a,
+                end: b,
+                pair0: self.list.row_start[a] as usize,
+                force: f,
+                torque: tq,
+                vel: v,
+                omega: w,
+                spring: s,
+                plastic: pl,
+                plane_spring: ps,
+                plane_plastic: pp,
+                work: wk,
+                cross: &part.cross[part.cross_start[r]..part.cross_start[r + 1]],
+                cross0: part.cross_start[r],
+                incoming: &part.incoming[part.incoming_start[r]..part.incoming_start[r + 1]],
+            });
+        }
+        let buf = &self.cross_buf;
+        let rep_b = ranges
+            .into_par_iter()
+            .map(|mut rg| pass_b(&ctx, &mut rg, buf, kick, np))
+            .reduce(|| Report::NONE, Report::merge);
+        let report = Report::merge(report, rep_b);
+        if kick {
+            let dt = self.params.dt;
+            self.wall_work += self.block_work.iter().sum::<f64>() * dt;
+        }
+        self.check(report)
+    }
+
+    fn check(&self, r: Report) -> Result<()> {
+        if r.non_finite != u64::MAX {
+            let k = r.non_finite as usize;
+            return Err(DemError::NonFinite {
+                id: self.p.id[k],
+                quantity: "force or velocity",
+                step: self.step,
+                time: self.time,
+            });
+        }
+        if r.bad_pair != u64::MAX {
+            let q = r.bad_pair as usize;
+            let (i, j) = (self.list.i[q] as usize, self.list.j[q] as usize);
+            let d =
+                self.p.position[i] - self.p.position[j] - self.shifts[self.list.shift[q] as usize];
+            let ratio = (self.p.radius[i] + self.p.radius[j] - d.norm())
+                / self.p.radius[i].min(self.p.radius[j]);
+            return Err(DemError::ExcessiveOverlap {
+                id_a: self.p.id[i],
+                id_b: self.p.id[j],
+                ratio,
+                limit: self.params.overlap_limit,
+                step: self.step,
+                time: self.time,
+            });
+        }
+        if r.bad_plane != u64::MAX {
+            let k = r.bad_plane as usize;
+            let ratio = self
+                .planes
+                .iter()
+                .map(|pl| {
+                    let (pt, _) = pl.state(self.time);
+                    (self.p.radius[k] - (self.p.position[k] - pt).dot(&pl.normal))
+                        / self.p.radius[k]
+                })
+                .fold(f64::MIN, f64::max);
+            return Err(DemError::ExcessiveOverlap {
+                id_a: self.p.id[k],
+                id_b: u64::MAX,
+                ratio,
+                limit: self.params.overlap_limit,
+                step: self.step,
+                time: self.time,
+            });
+        }
+        Ok(())
+    }
+
+    /// Total mechanical energy: kinetic + rotational + elastic + gravitational [J].
+    pub(crate) fn mechanical_energy(&self) -> f64 {
+        let e = self.energy_parts();
+        e.kinetic + e.rotational + e.elastic + e.potential
+    }
+
+    /// Energy bookkeeping (see [`Energy`]).
+    pub fn energy(&self) -> Energy {
+        let mut e = self.energy_parts();
+        e.wall_work = self.wall_work;
+        e.dissipated = self.initial_energy + self.wall_work
+            - (e.kinetic + e.rotational + e.elastic + e.potential);
+        e
+    }
+
+    fn energy_parts(&self) -> Energy {
+        let p = &self.p;
+        let mut e = Energy::default();
+        for k in 0..p.len() {
+            if p.is_wall(k) {
+                continue;
+            }
+            e.kinetic += 0.5 * p.mass[k] * p.velocity[k].norm_squared();
+            e.rotational += 0.5 * p.inertia[k] * p.angular_velocity[k].norm_squared();
+            e.potential -= p.mass[k] * self.gravity.dot(&self.unwrapped_position(k));
+        }
+        for q in 0..self.list.len() {
+            let (i, j) = (self.list.i[q] as usize, self.list.j[q] as usize);
+            let d = p.position[i] - p.position[j] - self.shifts[self.list.shift[q] as usize];
+            let alpha = p.radius[i] + p.radius[j] - d.norm();
+            if alpha > 0.0 {
+                let pm = self.materials.pair(p.material[i], p.material[j]);
+                let r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+                e.elastic += contact::contact_elastic_energy(
+                    &self.law,
+                    pm,
+                    r_eff,
+                    alpha,
+                    &self.list.spring[q],
+                    self.list.plastic.get(q),
+                );
+            }
+        }
+        let np = self.planes.len();
+        for (ip, pl) in self.planes.iter().enumerate() {
+            let (pt, _) = pl.state(self.time);
+            for k in 0..p.len() {
+                if p.is_wall(k) {
+                    continue;
+                }
+                let alpha = p.radius[k] - (p.position[k] - pt).dot(&pl.normal);
+                if alpha > 0.0 {
+                    let pm = self.materials.pair(p.material[k], pl.material);
+                    e.elastic += contact::contact_elastic_energy(
+                        &self.law,
+                        pm,
+                        p.radius[k],
+                        alpha,
+                        &self.plane_spring[k * np + ip],
+                        self.plane_plastic.get(k * np + ip),
+                    );
+                }
+            }
+        }
+        e
+    }
+
+    /// A copy of the state for output and coarse-graining, in stable-id order.
+    pub fn snapshot(&self) -> crate::fields::Snapshot {
+        let n = self.p.len();
+        let mut s = crate::fields::Snapshot {
+            time: self.time,
+            id: Vec::with_capacity(n),
+            position: Vec::with_capacity(n),
+            velocity: Vec::with_capacity(n),
+            angular_velocity: Vec::with_capacity(n),
+            radius: Vec::with_capacity(n),
+            species: Vec::with_capacity(n),
+            is_wall: Vec::with_capacity(n),
+            box_lo: self.sbox.lo.into(),
+            box_hi: self.sbox.hi.into(),
+            periodic: self.sbox.periodic,
+        };
+        for id in 0..n {
+            let k = self.index_of_id[id] as usize;
+            let (y, _) = self.sbox.wrap(self.p.position[k]);
+            s.id.push(id as u64);
+            s.position.push(y.into());
+            s.velocity.push(self.p.velocity[k].into());
+            s.angular_velocity.push(self.p.angular_velocity[k].into());
+            s.radius.push(self.p.radius[k]);
+            s.species.push(self.p.species[k]);
+            s.is_wall.push(self.p.is_wall(k));
+        }
+        s
+    }
+}
+
+/// Pass B on one range: incoming cross pairs, own pairs in list order, planes, gravity, kick.
+fn pass_b(
+    ctx: &Ctx<'_>,
+    rg: &mut RangeMut<'_>,
+    buf: &[Option<ContactForce>],
+    kick: bool,
+    np: usize,
+) -> Report {
+    let s = rg.start;
+    let mut rep = Report::NONE;
+    rg.force.iter_mut().for_each(|f| *f = V3::zeros());
+    rg.torque.iter_mut().for_each(|t| *t = V3::zeros());
+    for &(k, slot) in rg.incoming {
+        if let Some(cf) = &buf[slot as usize] {
+            let l = k as usize - s;
+            rg.force[l] -= cf.force;
+            rg.torque[l] += cf.torque_j;
+        }
+    }
+    let mut cursor = 0usize;
+    let half = 0.5 * ctx.dt;
+    for i in s..rg.end {
+        let li = i - s;
+        let vi = rg.vel[li];
+        let wi = rg.omega[li];
+        let p0 = ctx.row_start[i] as usize;
+        let p1 = ctx.row_start[i + 1] as usize;
+        for q in p0..p1 {
+            let j = ctx.lj[q] as usize;
+            if j < rg.end {
+                let lj = j - s;
+                let pm = if ctx.plastic {
+                    Some(&mut rg.plastic[q - rg.pair0])
+                } else {
+                    None
+                };
+                if let Some(cf) = ctx.pair(
+                    q,
+                    i,
+                    j,
+                    vi,
+                    rg.vel[lj],
+                    wi,
+                    rg.omega[lj],
+                    &mut rg.spring[q - rg.pair0],
+                    pm,
+                    &mut rep.bad_pair,
+                ) {
+                    rg.force[li] += cf.force;
+                    rg.torque[li] += cf.torque_i;
+                    rg.force[lj] -= cf.force;
+                    rg.torque[lj] += cf.torque_j;
+                }
+            } else {
+                debug_assert_eq!(rg.cross[cursor] as usize, q);
+                if let Some(cf) = &buf[rg.cross0 + cursor] {
+                    rg.force[li] += cf.force;
+                    rg.torque[li] += cf.torque_i;
+                }
+                cursor += 1;
+            }
+        }
+        // particle i is complete apart from planes and gravity
+        let free = matches!(ctx.kind[i], ParticleKind::Free);
+        if free {
+            for (ip, (pl, pt, pv)) in ctx.plane_state.iter().enumerate() {
+                let h = (ctx.pos[i] - pt).dot(&pl.normal);
+                let hidx = li * np + ip;
+                let ri = ctx.radius[i];
+                if h >= ri {
+                    rg.plane_spring[hidx] = V3::zeros();
+                    if ctx.plastic {
+                        rg.plane_plastic[hidx] = PlasticMemory::default();
+                    }
+                    continue;
+                }
+                let m = 1.0 / ctx.icm[i];
+                let g = ContactGeometry::sphere_plane(pl.normal, h, ri, m, vi, wi, *pv);
+                if g.overlap > ctx.overlap_limit * ri && (i as u64) < rep.bad_plane {
+                    rep.bad_plane = i as u64;
+                }
+                let pm = ctx.materials.pair(ctx.mat[i], pl.material);
+                let plm = if ctx.plastic {
+                    Some(&mut rg.plane_plastic[hidx])
+                } else {
+                    None
+                };
+                let cf = contact::evaluate(
+                    ctx.law,
+                    pm,
+                    &g,
+                    &mut rg.plane_spring[hidx],
+                    plm,
+                    ctx.hist_dt,
+                );
+                rg.force[li] += cf.force;
+                rg.torque[li] += cf.torque_i;
+                // power delivered by a moving plane
+                rg.work[i / BLOCK - s / BLOCK] += cf.force.dot(pv);
+            }
+            rg.force[li] += ctx.gravity * ctx.mass[i];
+            if kick {
+                rg.vel[li] += rg.force[li] * (half / ctx.mass[i]);
+                rg.omega[li] += rg.torque[li] * (half / ctx.inertia[i]);
+            }
+            let ok = rg.force[li]
+                .iter()
+                .chain(rg.vel[li].iter())
+                .all(|c| c.is_finite());
+            if !ok && (i as u64) < rep.non_finite {
+                rep.non_finite = i as u64;
+            }
+        } else {
+            // power delivered by a moving wall particle: minus (force on it) . (its velocity)
+            rg.work[i / BLOCK - s / BLOCK] -= rg.force[li].dot(&rg.vel[li]);
+        }
+    }
+    rep
+}

@@ -1,0 +1,218 @@
+//! Walls: prescribed motions of wall particles, and analytic plane walls.
+//!
+//! Wall particles (seed sec. 2.2.1.3) are spheres that interact with free particles through
+//! the same contact law but never with each other, and follow a prescribed [`Motion`]
+//! evaluated analytically from their reference position (no drift over long runs).
+
+use crate::error::{Result, invalid};
+use crate::material::MaterialId;
+use nalgebra::{Rotation3, Unit, Vector3};
+
+/// Index of a motion registered with [`crate::SystemBuilder::add_motion`].
+pub type MotionId = u32;
+
+/// A prescribed rigid motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Motion {
+    /// At rest.
+    Fixed,
+    /// Rotation about the axis through `origin` along unit `axis`, at `angular_speed` [rad/s]
+    /// (right-handed): `x(t) = origin + R(axis, w t) (x_0 - origin)` (rotating drum).
+    Rotation {
+        /// A point on the axis [m].
+        origin: Vector3<f64>,
+        /// Unit axis direction.
+        axis: Vector3<f64>,
+        /// Angular speed w [rad/s].
+        angular_speed: f64,
+    },
+    /// Sinusoidal translation `x(t) = x_0 + A sin(2 pi f t + phi) u` (vibrated ratchet).
+    Sinusoidal {
+        /// Unit direction u.
+        direction: Vector3<f64>,
+        /// Amplitude A [m].
+        amplitude: f64,
+        /// Frequency f [Hz].
+        frequency: f64,
+        /// Phase phi [rad].
+        phase: f64,
+    },
+}
+
+impl Motion {
+    /// Checks the parameters.
+    pub fn validate(&self, index: usize) -> Result<()> {
+        match *self {
+            Motion::Fixed => Ok(()),
+            Motion::Rotation {
+                origin,
+                axis,
+                angular_speed,
+            } => {
+                if !(origin.iter().all(|v| v.is_finite()) && angular_speed.is_finite()) {
+                    return Err(invalid(
+                        format!("motion[{index}]"),
+                        "non-finite",
+                        "finite origin and speed",
+                    ));
+                }
+                if (axis.norm() - 1.0).abs() > 1e-9 {
+                    return Err(invalid(
+                        format!("motion[{index}].axis"),
+                        axis.norm(),
+                        "a unit vector (norm 1)",
+                    ));
+                }
+                Ok(())
+            }
+            Motion::Sinusoidal {
+                direction,
+                amplitude,
+                frequency,
+                phase,
+            } => {
+                if (direction.norm() - 1.0).abs() > 1e-9 {
+                    return Err(invalid(
+                        format!("motion[{index}].direction"),
+                        direction.norm(),
+                        "a unit vector",
+                    ));
+                }
+                if !(amplitude.is_finite()
+                    && frequency.is_finite()
+                    && frequency >= 0.0
+                    && phase.is_finite())
+                {
+                    return Err(invalid(
+                        format!("motion[{index}]"),
+                        format!("A={amplitude}, f={frequency}"),
+                        "finite amplitude, frequency >= 0 Hz",
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Position at time `t` of the point that was at `x0` at t = 0.
+    #[inline]
+    pub fn position(&self, x0: Vector3<f64>, t: f64) -> Vector3<f64> {
+        match *self {
+            Motion::Fixed => x0,
+            Motion::Rotation {
+                origin,
+                axis,
+                angular_speed,
+            } => {
+                let r = Rotation3::from_axis_angle(&Unit::new_unchecked(axis), angular_speed * t);
+                origin + r * (x0 - origin)
+            }
+            Motion::Sinusoidal {
+                direction,
+                amplitude,
+                frequency,
+                phase,
+            } => {
+                x0 + direction
+                    * (amplitude * (2.0 * std::f64::consts::PI * frequency * t + phase).sin())
+            }
+        }
+    }
+
+    /// Velocity at time `t` of the point currently at `x` (which started at `x0`).
+    #[inline]
+    pub fn velocity(&self, x: Vector3<f64>, t: f64) -> Vector3<f64> {
+        match *self {
+            Motion::Fixed => Vector3::zeros(),
+            Motion::Rotation {
+                origin,
+                axis,
+                angular_speed,
+            } => (axis * angular_speed).cross(&(x - origin)),
+            Motion::Sinusoidal {
+                direction,
+                amplitude,
+                frequency,
+                phase,
+            } => {
+                let w = 2.0 * std::f64::consts::PI * frequency;
+                direction * (amplitude * w * (w * t + phase).cos())
+            }
+        }
+    }
+
+    /// Angular velocity of the rigid motion [rad/s].
+    #[inline]
+    pub fn angular_velocity(&self) -> Vector3<f64> {
+        match *self {
+            Motion::Rotation {
+                axis,
+                angular_speed,
+                ..
+            } => axis * angular_speed,
+            _ => Vector3::zeros(),
+        }
+    }
+}
+
+/// An infinite plane wall. Particles on the side its normal points to are kept out.
+///
+/// Contact with a sphere uses the pair law with `R* = R`, `m* = m` and the mixed materials;
+/// the plane may translate with a [`Motion::Fixed`] or [`Motion::Sinusoidal`] motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    /// A point on the plane at t = 0 [m].
+    pub point: Vector3<f64>,
+    /// Unit normal pointing into the domain.
+    pub normal: Vector3<f64>,
+    /// Material of the wall.
+    pub material: MaterialId,
+    /// Prescribed motion (translation only).
+    pub motion: Motion,
+}
+
+impl Plane {
+    /// A fixed plane through `point` with unit `normal` (pointing into the domain).
+    pub fn fixed(point: [f64; 3], normal: [f64; 3], material: MaterialId) -> Self {
+        Self {
+            point: Vector3::from(point),
+            normal: Vector3::from(normal),
+            material,
+            motion: Motion::Fixed,
+        }
+    }
+
+    /// Checks the parameters.
+    pub fn validate(&self, index: usize, n_materials: usize) -> Result<()> {
+        if (self.normal.norm() - 1.0).abs() > 1e-9 {
+            return Err(invalid(
+                format!("plane[{index}].normal"),
+                self.normal.norm(),
+                "a unit vector",
+            ));
+        }
+        if self.material as usize >= n_materials {
+            return Err(invalid(
+                format!("plane[{index}].material"),
+                self.material,
+                "an existing material id",
+            ));
+        }
+        if matches!(self.motion, Motion::Rotation { .. }) {
+            return Err(invalid(
+                format!("plane[{index}].motion"),
+                "rotation",
+                "fixed or sinusoidal",
+            ));
+        }
+        self.motion.validate(index)
+    }
+
+    /// Point on the plane and its velocity at time t.
+    #[inline]
+    pub(crate) fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let p = self.motion.position(self.point, t);
+        (p, self.motion.velocity(p, t))
+    }
+}
