@@ -4,6 +4,7 @@
 //! ratchet, DPD droplet) built on [`dem`], [`continuum`] and [`fitting`], and the command-line
 //! front end in [`cli`]. The binary is thin: it parses arguments and calls into this library.
 
+pub mod chute;
 pub mod cli;
 pub mod dataset;
 pub mod fsutil;
