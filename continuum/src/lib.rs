@@ -2,3 +2,37 @@
 //!
 //! Finite-volume solvers for the convective-diffusion segregation equation and the seed's
 //! closed-form theory (t_S, f_crit, L_crit, tumbler relations).
+//!
+//! - [`model`]: [`Mixture`], [`FlowProfile`], [`ParamSpec`], [`Model`] (base `linear` plus
+//!   effects by name, [`library_effect_names`]).
+//! - [`effect`]: the [`Effect`] trait users implement to add their own terms, and the seven
+//!   library effects.
+//! - [`solve`]: the 1D transient solver [`solve_bins`] (TR-BDF2 + Newton, exponentially
+//!   fitted finite volumes) and [`solve_steady`].
+//!
+//! ```
+//! use continuum::{FlowProfile, Mixture, Model, Problem, SolverOptions, solve_bins};
+//! let model = Model::from_names(&["saturation"]).unwrap();
+//! let mixture = Mixture { d_small: 0.002, d_large: 0.004 };
+//! let flow = FlowProfile::uniform(0.03, 20, 20.0);
+//! let problem = Problem::well_mixed(mixture, flow, 0.6);
+//! let sol = solve_bins(&model, &[3.0], &problem, &[0.0, 60.0, 240.0], &SolverOptions::default())
+//!     .unwrap();
+//! assert!(sol.c[2][0] > 0.99 && sol.c[2][19] < 1e-3); // small particles at the base
+//! ```
+
+pub mod effect;
+pub mod flux;
+pub mod model;
+pub mod solve;
+pub mod tridiag;
+
+pub use effect::{Effect, FaceTerms, Site};
+pub use flux::FluxScheme;
+pub use model::{
+    FlowProfile, Mixture, Model, ModelError, ParamSpec, library_effect, library_effect_names,
+};
+pub use solve::{
+    BinSolution, CellSolution, Problem, SolveError, SolverOptions, SteadySolution, solve_bins,
+    solve_cells, solve_steady,
+};
