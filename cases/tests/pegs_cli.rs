@@ -140,3 +140,31 @@ fn s_curve_and_readings_run_and_dem_is_not_built_yet() {
     let out = segflow(&["pegs", "dem"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn table10_fits_every_subset_of_effects() {
+    let out = segflow(&[
+        "pegs",
+        "table10",
+        "--trials",
+        "300",
+        "--max-evaluations",
+        "30",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let fits = v["fits"].as_array().unwrap();
+    assert_eq!(fits.len(), 15);
+    for f in fits {
+        let fit = &f["fit"];
+        assert!(
+            fit["objective"].as_f64().unwrap() <= fit["start_objective"].as_f64().unwrap() + 1e-9
+        );
+    }
+    assert_eq!(v["theory"].as_array().unwrap().len(), 2);
+}

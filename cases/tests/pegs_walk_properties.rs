@@ -238,3 +238,47 @@ fn invalid_input_is_rejected_with_the_field_named() {
     let e = WalkModel::seed_walk(PegGeometry::table9_experiment(15.9e-3)).unwrap_err();
     assert_eq!(e.field(), Some("particle_diameter"));
 }
+
+#[test]
+fn transverse_jitter_is_a_gaussian_walk_and_closes_the_free_lanes() {
+    // Point pegs and the centre-line test: no peg is ever struck, so the transverse
+    // displacement is the sum of the jitter steps, variance (sigma 2S)^2 (L + H_p) / H_p.
+    let mut g = PegGeometry::table9_experiment(4e-3);
+    g.peg_diameter = 0.0;
+    let sigma = 0.3;
+    let reading = Reading {
+        collision_test: cases::pegs::CollisionTest::CentreLine,
+        ..Reading::default()
+    };
+    let m = WalkModel::new(
+        g,
+        reading,
+        WalkEffects::none().with(WalkEffect::TransverseJitter, Some(sigma)),
+    )
+    .unwrap();
+    let s = m.simulate(20_000, SEED, 0.1).unwrap();
+    assert_eq!(s.mean_collisions, 0.0);
+    let hp = m.lattice.row_spacing;
+    let expected = (sigma * g.spacing).powi(2) * (g.length + hp) / hp;
+    let rel = s.mean_square_lateral_displacement / expected - 1.0;
+    assert!(
+        rel.abs() < 0.05,
+        "msd {} vs {expected}",
+        s.mean_square_lateral_displacement
+    );
+    // In the Table 9 device the 4.88 mm particle's free lanes close: almost every trial
+    // strikes pegs, and more of them than on straight lanes.
+    let g = PegGeometry::table9_experiment(4.88e-3);
+    let straight = walk(g, WalkEffects::none())
+        .simulate(5000, SEED, 0.1)
+        .unwrap();
+    let jittered = walk(
+        g,
+        WalkEffects::none().with(WalkEffect::TransverseJitter, Some(0.5)),
+    )
+    .simulate(5000, SEED, 0.1)
+    .unwrap();
+    assert!(straight.free_fraction > 0.14);
+    assert!(jittered.free_fraction < 0.01, "{}", jittered.free_fraction);
+    assert!(jittered.mean_collisions > 3.0 * straight.mean_collisions);
+}

@@ -11,9 +11,10 @@
 
 use super::output::{print_json, table};
 use super::{NotBuilt, UsageError};
+use crate::pegs::fit::{TABLE10_THEORY, compare, table10_experiment};
 use crate::pegs::{
-    CollisionTest, PegGeometry, PegsError, Reading, Release, ReplacementGap, WalkEffects,
-    WalkModel, WalkSummary, compare_readings, s_curve,
+    CollisionTest, FitSpec, PegGeometry, PegsError, Reading, Release, ReplacementGap, WalkEffect,
+    WalkEffects, WalkModel, WalkSummary, compare_readings, fit_effects, s_curve,
 };
 use clap::{Args, Subcommand, ValueEnum};
 use serde::Serialize;
@@ -35,6 +36,9 @@ pub enum PegsCommand {
     SCurve(SCurveArgs),
     /// The walk under every reading of the seed's ambiguous text, side by side.
     Readings(ReadingsArgs),
+    /// The walk against the seed's Table 10 (theory and experiment), and the fit of every
+    /// subset of walk effects to the measured exit times.
+    Table10(Table10Args),
     /// DEM case of the peg separator (not built yet).
     Dem(DeferredArgs),
     /// Walk against DEM exit-time distributions and the fit of walk effects (not built yet).
@@ -113,6 +117,9 @@ pub struct EffectArgs {
     /// lateral_spread gamma in [0.1, 10]: re-placement offset w U^gamma instead of w U.
     #[arg(long)]
     pub lateral_spread: Option<f64>,
+    /// transverse_jitter sigma in [0, 2]: Gaussian transverse step sigma 2S sqrt(dx/H_p) between rows.
+    #[arg(long)]
+    pub transverse_jitter: Option<f64>,
 }
 
 impl EffectArgs {
@@ -121,6 +128,7 @@ impl EffectArgs {
             speed_carryover: self.speed_carryover,
             rolling_acceleration: self.rolling_acceleration,
             lateral_spread: self.lateral_spread,
+            transverse_jitter: self.transverse_jitter,
         }
     }
 }
@@ -238,6 +246,23 @@ pub struct ReadingsArgs {
     pub mc: MonteCarloArgs,
 }
 
+/// Arguments of `segflow pegs table10`.
+#[derive(Debug, Args)]
+pub struct Table10Args {
+    /// Reading.
+    #[command(flatten)]
+    pub reading: ReadingArgs,
+    /// Relative uncertainty assumed for the measured means (the seed gives none), in (0, 1].
+    #[arg(long, default_value_t = 0.05)]
+    pub relative_sigma: f64,
+    /// Largest number of objective evaluations per fit, in [10, 100000].
+    #[arg(long, default_value_t = 400)]
+    pub max_evaluations: usize,
+    /// Monte Carlo (trials per target and evaluation).
+    #[command(flatten)]
+    pub mc: MonteCarloArgs,
+}
+
 /// Arguments of a subcommand that is not built yet.
 #[derive(Debug, Args)]
 pub struct DeferredArgs {
@@ -252,6 +277,7 @@ pub fn run(args: PegsArgs) -> anyhow::Result<()> {
         PegsCommand::Walk(a) => run_walk(a),
         PegsCommand::SCurve(a) => run_s_curve(a),
         PegsCommand::Readings(a) => run_readings(a),
+        PegsCommand::Table10(a) => run_table10(a),
         PegsCommand::Dem(_) => Err(NotBuilt {
             what: "pegs dem",
             detail: "needs the DEM engine (a System with wall particles, gravity and contacts)",
@@ -311,7 +337,7 @@ fn run_walk(a: WalkArgs) -> anyhow::Result<()> {
         });
     }
     println!(
-        "peg walk: particle {} mm, pegs {} mm at 2S = {} mm, L = {} m, theta = {} deg; reading {}",
+        "peg walk: particle {:.3} mm, pegs {:.3} mm at 2S = {:.3} mm, L = {} m, theta = {} deg; reading {}",
         geometry.particle_diameter * 1e3,
         geometry.peg_diameter * 1e3,
         geometry.spacing * 1e3,
@@ -493,6 +519,143 @@ fn run_readings(a: ReadingsArgs) -> anyhow::Result<()> {
             format!("{:.2}", r.most_probable_scaled_exit_time),
             format!("{:.3}", r.mean_collisions),
             format!("{:.4}", r.free_fraction),
+        ]);
+    }
+    print!("{}", table(&t));
+    Ok(())
+}
+
+/// One fit of `segflow pegs table10`.
+#[derive(Debug, Serialize)]
+struct Table10Fit {
+    free: Vec<&'static str>,
+    fit: crate::pegs::EffectFit,
+}
+
+/// JSON document of `segflow pegs table10`.
+#[derive(Debug, Serialize)]
+struct Table10Report {
+    reading: Reading,
+    relative_sigma: f64,
+    /// (particle diameter, seed theory, walk mean, relative difference).
+    theory: Vec<(f64, f64, f64, f64)>,
+    fits: Vec<Table10Fit>,
+}
+
+fn run_table10(a: Table10Args) -> anyhow::Result<()> {
+    let rs = a.relative_sigma;
+    if !(rs.is_finite() && rs > 0.0 && rs <= 1.0) {
+        return Err(UsageError(format!(
+            "invalid --relative-sigma: {rs} is out of range: allowed (0, 1]"
+        ))
+        .into());
+    }
+    if !(10..=100_000).contains(&a.max_evaluations) {
+        return Err(UsageError(format!(
+            "invalid --max-evaluations: {} is out of range: allowed [10, 100000]",
+            a.max_evaluations
+        ))
+        .into());
+    }
+    let reading = a.reading.reading();
+    let theory_targets: Vec<_> = TABLE10_THEORY
+        .iter()
+        .map(|&(d, t)| crate::pegs::Target::Mean {
+            geometry: PegGeometry::table9_experiment(d),
+            mean_exit_time: t,
+            sigma: rs * t,
+        })
+        .collect();
+    let theory_cmp = compare(
+        &theory_targets,
+        reading,
+        WalkEffects::none(),
+        a.mc.trials,
+        a.mc.seed,
+    )
+    .map_err(usage)?;
+    let theory: Vec<_> = TABLE10_THEORY
+        .iter()
+        .zip(&theory_cmp)
+        .map(|(&(d, t), c)| (d, t, c.walk_mean_exit_time, c.relative_difference))
+        .collect();
+    let targets = table10_experiment(rs);
+    let mut fits = Vec::new();
+    let all = WalkEffect::ALL;
+    for mask in 1u32..(1 << all.len()) {
+        let free: Vec<WalkEffect> = all
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| mask & (1 << i) != 0)
+            .map(|(_, &e)| e)
+            .collect();
+        let spec = FitSpec {
+            free: free.clone(),
+            fixed: WalkEffects::none(),
+            reading,
+            trials: a.mc.trials,
+            seed: a.mc.seed,
+            max_evaluations: a.max_evaluations,
+        };
+        let fit = fit_effects(&targets, &spec).map_err(usage)?;
+        fits.push(Table10Fit {
+            free: free.iter().map(|e| e.name()).collect(),
+            fit,
+        });
+    }
+    fits.sort_by(|x, y| x.fit.objective.total_cmp(&y.fit.objective));
+    if a.mc.json {
+        return print_json(&Table10Report {
+            reading,
+            relative_sigma: rs,
+            theory,
+            fits,
+        });
+    }
+    println!(
+        "walk ({}) against the seed's Table 10 random-walk theory",
+        reading.label()
+    );
+    let mut t = vec![vec![
+        "d_p (mm)".into(),
+        "seed theory (s)".into(),
+        "this walk (s)".into(),
+        "difference".into(),
+    ]];
+    for (d, th, w, r) in &theory {
+        t.push(vec![
+            format!("{:.2}", d * 1e3),
+            format!("{th:.2}"),
+            format!("{w:.3}"),
+            format!("{:+.1}%", 100.0 * r),
+        ]);
+    }
+    print!("{}", table(&t));
+    println!(
+        "\nfits to the Table 10 experiment (4.88 mm: 4.97 s, 6.9 mm: 5.76 s; sigma = {:.0}% assumed), best first",
+        100.0 * rs
+    );
+    let mut t = vec![vec![
+        "free effects".into(),
+        "fitted values".into(),
+        "chi2 before".into(),
+        "chi2 after".into(),
+        "4.88 mm (s)".into(),
+        "6.9 mm (s)".into(),
+    ]];
+    for f in &fits {
+        t.push(vec![
+            f.free.join("+"),
+            f.fit
+                .parameters
+                .iter()
+                .map(|(e, v)| format!("{}={v:.3}", e.name()))
+                .collect::<Vec<_>>()
+                .join(" "),
+            format!("{:.1}", f.fit.start_objective),
+            format!("{:.3}", f.fit.objective),
+            format!("{:.3}", f.fit.after[0].walk_mean_exit_time),
+            format!("{:.3}", f.fit.after[1].walk_mean_exit_time),
         ]);
     }
     print!("{}", table(&t));

@@ -27,14 +27,22 @@ pub enum WalkEffect {
     /// of `w U` (`gamma = 1`, the seed's eq. 5.2). `gamma > 1` keeps the particle close to the
     /// struck peg (small deflections), `gamma < 1` throws it towards the far peg.
     LateralSpread,
+    /// `transverse_jitter` `sigma` (dimensionless, [0, 2]): while rolling between rows the
+    /// particle is displaced across the incline by a Gaussian step of standard deviation
+    /// `sigma 2S sqrt(dx / H_p)` over a streamwise distance `dx` (lateral diffusion from the
+    /// bumpy base, seed section 5.1.1, and from the spin a collision leaves), instead of
+    /// moving on a straight line (`sigma = 0`, the seed). It closes the straight free lanes
+    /// of the seed's walk.
+    TransverseJitter,
 }
 
 impl WalkEffect {
     /// All effects, in a fixed order.
-    pub const ALL: [WalkEffect; 3] = [
+    pub const ALL: [WalkEffect; 4] = [
         WalkEffect::SpeedCarryover,
         WalkEffect::RollingAcceleration,
         WalkEffect::LateralSpread,
+        WalkEffect::TransverseJitter,
     ];
 
     /// The effect's name as used on the command line and in JSON.
@@ -43,6 +51,7 @@ impl WalkEffect {
             WalkEffect::SpeedCarryover => "speed_carryover",
             WalkEffect::RollingAcceleration => "rolling_acceleration",
             WalkEffect::LateralSpread => "lateral_spread",
+            WalkEffect::TransverseJitter => "transverse_jitter",
         }
     }
 
@@ -52,6 +61,7 @@ impl WalkEffect {
             WalkEffect::SpeedCarryover => (0.0, 1.0),
             WalkEffect::RollingAcceleration => (0.05, 1.0),
             WalkEffect::LateralSpread => (0.1, 10.0),
+            WalkEffect::TransverseJitter => (0.0, 2.0),
         }
     }
 
@@ -61,6 +71,7 @@ impl WalkEffect {
             WalkEffect::SpeedCarryover => 0.0,
             WalkEffect::RollingAcceleration => super::geometry::ROLLING_FACTOR,
             WalkEffect::LateralSpread => 1.0,
+            WalkEffect::TransverseJitter => 0.0,
         }
     }
 }
@@ -74,6 +85,8 @@ pub struct WalkEffects {
     pub rolling_acceleration: Option<f64>,
     /// See [`WalkEffect::LateralSpread`]; `None` is `gamma = 1`.
     pub lateral_spread: Option<f64>,
+    /// See [`WalkEffect::TransverseJitter`]; `None` is `sigma = 0`.
+    pub transverse_jitter: Option<f64>,
 }
 
 impl WalkEffects {
@@ -88,6 +101,7 @@ impl WalkEffects {
             WalkEffect::SpeedCarryover => self.speed_carryover,
             WalkEffect::RollingAcceleration => self.rolling_acceleration,
             WalkEffect::LateralSpread => self.lateral_spread,
+            WalkEffect::TransverseJitter => self.transverse_jitter,
         }
     }
 
@@ -97,6 +111,7 @@ impl WalkEffects {
             WalkEffect::SpeedCarryover => self.speed_carryover = value,
             WalkEffect::RollingAcceleration => self.rolling_acceleration = value,
             WalkEffect::LateralSpread => self.lateral_spread = value,
+            WalkEffect::TransverseJitter => self.transverse_jitter = value,
         }
         self
     }

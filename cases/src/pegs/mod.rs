@@ -6,6 +6,8 @@
 //!   S-curve [`s_curve`] and [`compare_readings`]).
 //! - [`effects`]: the effects that relax the seed's assumptions ([`WalkEffect`]) and the
 //!   readings of its ambiguous text ([`Reading`]).
+//! - [`fit`]: fitting effects to measured means or exit-time distributions
+//!   ([`fit_effects`], [`Target`]).
 //! - [`stats`]: moments, histograms and the two-sample Kolmogorov-Smirnov test.
 //!
 //! ```
@@ -17,12 +19,14 @@
 
 pub mod effects;
 pub mod error;
+pub mod fit;
 pub mod geometry;
 pub mod stats;
 pub mod walk;
 
 pub use effects::{CollisionTest, Reading, Release, ReplacementGap, WalkEffect, WalkEffects};
 pub use error::PegsError;
+pub use fit::{EffectFit, FitSpec, Target, fit_effects};
 pub use geometry::{PegGeometry, PegLattice};
 pub use stats::{Histogram, KsTest, ks_two_sample};
 pub use walk::{SCurvePoint, TrialOutcome, WalkModel, WalkSummary, compare_readings, s_curve};

@@ -133,6 +133,44 @@ pub fn ks_two_sample(a: &[f64], b: &[f64]) -> Result<KsTest, PegsError> {
     })
 }
 
+/// First Wasserstein (earth mover's) distance between two empirical distributions,
+/// `W1 = integral |F_a(x) - F_b(x)| dx`, in the units of the samples. Unlike the K-S
+/// statistic it moves continuously when the sample points move, which keeps a fit objective
+/// built on common random numbers free of the jumps that atoms of the walk's exit-time
+/// distribution cause in `D`.
+pub fn wasserstein1(a: &[f64], b: &[f64]) -> Result<f64, PegsError> {
+    if a.is_empty() || b.is_empty() {
+        return Err(PegsError::Empty {
+            what: "Wasserstein distance",
+        });
+    }
+    let mut a = a.to_vec();
+    let mut b = b.to_vec();
+    a.sort_by(f64::total_cmp);
+    b.sort_by(f64::total_cmp);
+    let (na, nb) = (a.len() as f64, b.len() as f64);
+    let (mut i, mut j) = (0usize, 0usize);
+    let mut x = a[0].min(b[0]);
+    let mut w = 0.0;
+    while i < a.len() || j < b.len() {
+        let next = match (a.get(i), b.get(j)) {
+            (Some(&p), Some(&q)) => p.min(q),
+            (Some(&p), None) => p,
+            (None, Some(&q)) => q,
+            (None, None) => break,
+        };
+        w += (i as f64 / na - j as f64 / nb).abs() * (next - x);
+        x = next;
+        while i < a.len() && a[i] <= x {
+            i += 1;
+        }
+        while j < b.len() && b[j] <= x {
+            j += 1;
+        }
+    }
+    Ok(w)
+}
+
 /// Kolmogorov's survival function `Q_KS(lambda) = 2 sum_{j>=1} (-1)^(j-1) exp(-2 j^2 lambda^2)`,
 /// with `Q_KS(lambda) = 1` for small `lambda` where the series converges slowly.
 pub fn kolmogorov_q(lambda: f64) -> f64 {
@@ -184,6 +222,18 @@ mod tests {
         let t = ks_two_sample(&[1.0, 2.0, 3.0, 4.0], &[2.5, 3.5]).unwrap();
         assert!((t.statistic - 0.5).abs() < 1e-15);
         assert!(ks_two_sample(&[], &[1.0]).is_err());
+    }
+
+    #[test]
+    fn wasserstein_distance_of_known_samples() {
+        // A shift by 0.5 moves every point by 0.5.
+        let a = [1.0, 2.0, 3.0];
+        let b = [1.5, 2.5, 3.5];
+        assert!((wasserstein1(&a, &b).unwrap() - 0.5).abs() < 1e-15);
+        // {0} against {0, 1}: half the mass moves by 1.
+        assert!((wasserstein1(&[0.0], &[0.0, 1.0]).unwrap() - 0.5).abs() < 1e-15);
+        assert_eq!(wasserstein1(&a, &a).unwrap(), 0.0);
+        assert!(wasserstein1(&a, &[]).is_err());
     }
 
     #[test]

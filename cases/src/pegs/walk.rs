@@ -10,6 +10,8 @@
 //!    within the collision distance `c` of its path (`c = R_p + R_peg`, or `R_peg` under the
 //!    centre-line reading). Rows are 2-periodic and `z` is fixed, so a particle that misses
 //!    the next two rows misses all of them and falls unhindered to the exit `x = L`.
+//!    With the `transverse_jitter` effect the path is no longer straight: `z` takes a Gaussian
+//!    step before each row and every row is tested.
 //! 3. On striking peg `z_peg` of row `k` it moves to the side it came from, `A = +1` if
 //!    `z > z_peg` (`z = z_peg` counts as the right), and is re-placed in the gap beside the
 //!    struck peg (eq. 5.2): `z = z_peg + A (R_peg + R_p) + A w U`, `w = 2S - 2 R_peg - 2 R_p`,
@@ -77,6 +79,8 @@ pub struct WalkModel {
     pub carryover: f64,
     /// Exponent `gamma` of the re-placement offset.
     pub spread: f64,
+    /// Transverse jitter per row spacing `sigma 2S` (m).
+    pub jitter: f64,
 }
 
 impl WalkModel {
@@ -117,6 +121,7 @@ impl WalkModel {
             x_release,
             carryover: effects.value_or_neutral(WalkEffect::SpeedCarryover),
             spread: effects.value_or_neutral(WalkEffect::LateralSpread),
+            jitter: effects.value_or_neutral(WalkEffect::TransverseJitter) * geometry.spacing,
         })
     }
 
@@ -149,8 +154,39 @@ impl WalkModel {
         })
     }
 
-    /// Runs one trial with random numbers from `rng`: one draw for the release position and
-    /// one per collision.
+    /// Like [`Self::next_hit`] with the `transverse_jitter` effect: the path is followed row by
+    /// row from `x`, `z` receiving a Gaussian step of standard deviation
+    /// `jitter sqrt(dx / H_p)` before each row (and before the exit when no row is struck).
+    fn next_hit_jittered<R: Rng + ?Sized>(
+        &self,
+        z: &mut f64,
+        x: f64,
+        from: usize,
+        rng: &mut R,
+    ) -> Option<(usize, f64)> {
+        let lat = &self.lattice;
+        let mut x_prev = x;
+        for k in from..lat.rows {
+            let xk = lat.row_x(k);
+            *z += self.jitter
+                * ((xk - x_prev) / lat.row_spacing).max(0.0).sqrt()
+                * standard_normal(rng);
+            x_prev = xk;
+            let (z_peg, dist) = lat.nearest_peg(k, *z);
+            if dist < self.contact_distance {
+                return Some((k, z_peg));
+            }
+        }
+        *z += self.jitter
+            * ((lat.geometry.length - x_prev) / lat.row_spacing)
+                .max(0.0)
+                .sqrt()
+            * standard_normal(rng);
+        None
+    }
+
+    /// Runs one trial with random numbers from `rng`: one draw for the release position, one
+    /// per collision and, with `transverse_jitter`, two per row passed.
     pub fn trial<R: Rng + ?Sized>(&self, rng: &mut R) -> TrialOutcome {
         let lat = &self.lattice;
         let a = self.acceleration;
@@ -158,7 +194,13 @@ impl WalkModel {
         let (mut x, mut v, mut z, mut t) = (self.x_release, 0.0f64, z0, 0.0f64);
         let mut collisions = 0u32;
         let mut from = 0usize;
-        while let Some((k, z_peg)) = self.next_hit(z, from) {
+        loop {
+            let hit = if self.jitter > 0.0 {
+                self.next_hit_jittered(&mut z, x, from, rng)
+            } else {
+                self.next_hit(z, from)
+            };
+            let Some((k, z_peg)) = hit else { break };
             let xk = lat.row_x(k);
             let (dt, v_hit) = PegLattice::travel(xk - x, v, a);
             t += dt;
@@ -209,6 +251,14 @@ impl WalkModel {
         let outcomes = self.run(trials, seed)?;
         WalkSummary::new(self, &outcomes, seed, bin_width)
     }
+}
+
+/// A standard normal deviate from two uniforms (Box-Muller; the second deviate is dropped so
+/// that every row consumes exactly two draws).
+fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
+    let u1: f64 = rng.random();
+    let u2: f64 = rng.random();
+    (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 /// Statistics of a set of trials.
