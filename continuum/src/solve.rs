@@ -85,12 +85,17 @@ pub struct SolverOptions {
     pub newton_tol: f64,
     /// Face-flux scheme.
     pub scheme: FluxScheme,
+    /// Richardson extrapolation in the cell size: solve on `cells_per_bin` and on twice as
+    /// many cells and combine the bin averages as `(4 c_fine - c_coarse) / 3`, which removes
+    /// the `O(h^2)` error term of the finite-volume scheme (fourth order observed, see
+    /// docs/validation.md). Both solutions conserve mass, so the combination does too.
+    pub extrapolate: bool,
 }
 
 impl Default for SolverOptions {
     fn default() -> SolverOptions {
         SolverOptions {
-            cells_per_bin: 4,
+            cells_per_bin: 3,
             rtol: 1e-5,
             atol: 1e-7,
             fixed_step: None,
@@ -100,6 +105,7 @@ impl Default for SolverOptions {
             max_newton_iterations: 10,
             newton_tol: 0.03,
             scheme: FluxScheme::ExponentialFitting,
+            extrapolate: true,
         }
     }
 }
@@ -431,6 +437,10 @@ pub(crate) struct Stepper {
     newton_tol: f64,
     max_newton: usize,
     pub newton_iterations: usize,
+    /// `theta` of the factorisation held in `mat`, when it can be reused (linear models).
+    factored: Option<f64>,
+    /// Estimate of the quadratic-convergence constant `|d_{k+1}| / |d_k|^2` (weighted).
+    quad: f64,
 }
 
 /// Weighted root-mean-square norm.
@@ -454,6 +464,8 @@ impl Stepper {
             newton_tol: opts.newton_tol,
             max_newton: opts.max_newton_iterations,
             newton_iterations: 0,
+            factored: None,
+            quad: f64::INFINITY,
         }
     }
 
@@ -471,6 +483,11 @@ impl Stepper {
     }
 
     /// Solves `x - theta rate(x) = r` by Newton from the guess in `x`; `tol` in weighted units.
+    ///
+    /// Full Newton converges quadratically, `|d_{k+1}| ~ K |d_k|^2`: the iteration stops once
+    /// the predicted next correction (from the contraction rate, or from `K` measured on
+    /// earlier iterations) is below `tol`. A linear model is solved by one iteration, and its
+    /// factorisation is reused while `theta` does not change.
     fn newton(
         &mut self,
         x: &mut [f64],
@@ -486,9 +503,14 @@ impl Stepper {
             for (((d, &xi), &fi), &ri) in self.delta.iter_mut().zip(&*x).zip(&self.rate).zip(r) {
                 *d = ri + theta * fi - xi;
             }
-            self.disc.newton_matrix(theta, &mut self.mat);
-            if self.mat.factor().is_err() {
-                return Ok(Newton::Failed);
+            let reuse = self.disc.linear && self.factored == Some(theta);
+            if !reuse {
+                self.disc.newton_matrix(theta, &mut self.mat);
+                if self.mat.factor().is_err() {
+                    self.factored = None;
+                    return Ok(Newton::Failed);
+                }
+                self.factored = if self.disc.linear { Some(theta) } else { None };
             }
             self.mat.solve_in_place(&mut self.delta);
             for (xi, &d) in x.iter_mut().zip(&self.delta) {
@@ -498,10 +520,15 @@ impl Stepper {
             if !nd.is_finite() {
                 return Ok(Newton::Failed);
             }
-            if self.disc.linear || nd <= tol {
+            if self.disc.linear || nd <= 1e-3 * tol {
                 return Ok(Newton::Converged);
             }
-            if k > 1 {
+            if k == 1 {
+                if self.quad * nd * nd <= tol {
+                    return Ok(Newton::Converged);
+                }
+            } else {
+                self.quad = nd / (prev * prev);
                 let rate = nd / prev;
                 if rate >= 0.9 {
                     return Ok(Newton::Failed);
@@ -731,7 +758,13 @@ impl Trbdf2 {
                         } else {
                             5.0
                         };
-                        let next = hs * grow;
+                        let next = if self.st.disc.linear && (1.0..=1.5).contains(&grow) {
+                            // Keep the step (and the factorisation) while it may grow a
+                            // little: refactoring costs as much as the gain.
+                            hs.max(planned)
+                        } else {
+                            hs * grow
+                        };
                         // A step shortened to land on an output does not shrink the next one.
                         self.h = if lands { next.max(planned) } else { next };
                     }
@@ -819,7 +852,9 @@ pub fn solve_cells(
 }
 
 /// Solves the model and returns bin averages at `times` (ascending, `>= 0`; `t = 0` gives
-/// `c_initial`). `params` are in the order of [`Model::param_specs`].
+/// `c_initial`). `params` are in the order of [`Model::param_specs`]. With
+/// [`SolverOptions::extrapolate`] the result is the Richardson combination of two grids
+/// (statistics summed over both runs; `min_c`/`max_c` from the finer grid).
 pub fn solve_bins(
     model: &Model,
     params: &[f64],
@@ -827,21 +862,37 @@ pub fn solve_bins(
     times: &[f64],
     opts: &SolverOptions,
 ) -> Result<BinSolution, SolveError> {
-    let cells = solve_cells(model, params, problem, times, opts)?;
-    let k = opts.cells_per_bin;
-    let mut sol = cells.stats;
-    sol.c = cells
-        .c
-        .iter()
-        .zip(times)
-        .map(|(c, &t)| {
-            if t == 0.0 {
-                problem.c_initial.clone()
-            } else {
-                bin_averages(c, k)
+    let one = |o: &SolverOptions| -> Result<BinSolution, SolveError> {
+        let cells = solve_cells(model, params, problem, times, o)?;
+        let k = o.cells_per_bin;
+        let mut sol = cells.stats;
+        sol.c = cells.c.iter().map(|c| bin_averages(c, k)).collect();
+        Ok(sol)
+    };
+    let mut sol = if opts.extrapolate {
+        let coarse = one(opts)?;
+        let fine_opts = SolverOptions {
+            cells_per_bin: 2 * opts.cells_per_bin,
+            ..opts.clone()
+        };
+        let mut fine = one(&fine_opts)?;
+        for (f, c) in fine.c.iter_mut().zip(&coarse.c) {
+            for (a, &b) in f.iter_mut().zip(c) {
+                *a = (4.0 * *a - b) / 3.0;
             }
-        })
-        .collect();
+        }
+        fine.steps += coarse.steps;
+        fine.rejected_steps += coarse.rejected_steps;
+        fine.newton_iterations += coarse.newton_iterations;
+        fine
+    } else {
+        one(opts)?
+    };
+    for (c, &t) in sol.c.iter_mut().zip(times) {
+        if t == 0.0 {
+            c.clone_from(&problem.c_initial);
+        }
+    }
     Ok(sol)
 }
 

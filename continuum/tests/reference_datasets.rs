@@ -110,6 +110,7 @@ fn as_reference() -> SolverOptions {
         rtol: 1e-9,
         atol: 1e-11,
         scheme: FluxScheme::Central,
+        extrapolate: false,
         ..SolverOptions::default()
     }
 }
