@@ -1,6 +1,48 @@
-//! From particles to fields: coarse-graining of particle snapshots into profiles and maps,
-//! and mixing/segregation measures.
+//! From particles to fields: coarse-graining of particle snapshots into depth profiles and
+//! 2D maps, time averaging with block errors, and the mixing and segregation measures of the
+//! source (sections 2.3, 3.4.4, 4.4 and 5.1.3 of the 2011 dissertation).
+//!
+//! Everything works on [`Snapshot`]s, so our own runs and imported dumps
+//! ([`crate::io::dump`]) go through the same code.
+//!
+//! - [`profile()`] one snapshot to a depth [`Profile`] (solid fraction, per-species fractions,
+//!   `c`, velocity, shear rate, granular temperature); [`Kernel`] picks exact binning or a
+//!   Gaussian kernel.
+//! - [`average()`] a window of profiles to an [`AveragedProfile`] with block-average errors.
+//! - [`field2d()`] one snapshot to a 2D [`Field2d`] (for the layer-pass analysis of drums).
+//! - [`measures`]: IS, Lacey, Poole, RSD, mass-fraction distributions with peak and FWHM,
+//!   degree of mixing R, centroid separation, exit times, extent of separation E_s,
+//!   two-sample Kolmogorov-Smirnov test.
+//! - [`layer_pass`]: layer passes per rotation from a vorticity look-up table.
+//!
+//! ```
+//! use dem::fields::{Axis, ProfileSpec, Snapshot, profile};
+//! // One sphere of radius 1 mm in a 1 cm box, profile along z in 4 bins.
+//! let snap = Snapshot {
+//!     id: vec![1], position: vec![[0.005, 0.005, 0.005]], velocity: vec![[1.0, 0.0, 0.0]],
+//!     angular_velocity: vec![[0.0; 3]], radius: vec![0.001], species: vec![0],
+//!     is_wall: vec![false], box_lo: [0.0; 3], box_hi: [0.01; 3], periodic: [true, true, false],
+//!     time: 0.0,
+//! };
+//! let p = profile(&snap, &ProfileSpec::new(Axis::Z, 0.0, 0.01, 4)).unwrap();
+//! let total: f64 = p.solid_fraction.iter().sum::<f64>() * 0.01 * 0.01 * 0.0025;
+//! assert!((total - 4.0 / 3.0 * std::f64::consts::PI * 1e-9).abs() < 1e-20);
+//! ```
 
+mod average;
+mod error;
+mod field2d;
+mod geometry;
+pub mod layer_pass;
+pub mod measures;
+mod profile;
 mod snapshot;
 
+pub use average::{
+    AveragedProfile, Estimate, average, block_ranges, block_standard_error, default_blocks,
+};
+pub use error::{FieldsError, Result};
+pub use field2d::{Field2d, Field2dSpec, field2d};
+pub use geometry::{Axis, sphere_column_volume, sphere_slab_volume, sphere_volume_below};
+pub use profile::{Kernel, Profile, ProfileSpec, derivative, profile};
 pub use snapshot::Snapshot;
