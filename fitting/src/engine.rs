@@ -6,6 +6,10 @@
 //! 2. Polishing: bounded Levenberg-Marquardt ([`crate::lm`]) from the most promising starts
 //!    (informed starts first, then the best screened points that are not near an earlier
 //!    one), in order; it stops early once two runs agree on the minimum.
+//!    With a coarse model (a cheaper discretisation of the same physics) steps 1-2 run on it
+//!    and a final Levenberg-Marquardt run on the full model refines the best coarse minimum
+//!    (and a second one within reach): most iterations then cost a fraction of a full solve,
+//!    while the reported minimum and its statistics are those of the full model.
 //! 3. Uncertainty at the best minimum: the Jacobian `J` of the weighted residuals,
 //!    `Cov(u) = s (J^T J)^{-1}` with `s = max(1, chi^2_red)` (see [`RawFit::cov_scale`]); a
 //!    parameter on a bound is held fixed and gets no variance.
@@ -76,8 +80,10 @@ pub struct RawFit {
     /// adequate model `s = 1`; when the model misfits, the intervals widen with it instead of
     /// pretending a precision the misfit denies.
     pub cov_scale: f64,
-    /// Model evaluations spent.
+    /// Evaluations of the full model.
     pub evaluations: usize,
+    /// Evaluations of the coarse model (screening and first polishing).
+    pub coarse_evaluations: usize,
     /// Levenberg-Marquardt runs made.
     pub polish_runs: usize,
     /// Whether the best run ended by its convergence test (not the iteration limit).
@@ -109,6 +115,32 @@ pub enum EngineError {
         /// Number of fitted values.
         points: usize,
     },
+}
+
+/// One Levenberg-Marquardt run from `u0`: the best point, its `chi^2`, and whether the
+/// convergence test (not the iteration limit) ended it.
+fn lm_run<F: Forward>(
+    res: &Residuals<'_, F>,
+    u0: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    max_iters: u64,
+) -> Result<(Vec<f64>, f64, bool), EngineError> {
+    let solver = BoundedLevenbergMarquardt::new(lower.to_vec(), upper.to_vec());
+    let run = Executor::new(res, solver)
+        .configure(|s| s.param(u0.to_vec()).max_iters(max_iters))
+        .run()
+        .map_err(|e| EngineError::Optimiser(e.to_string()))?;
+    let state = run.state();
+    let converged = matches!(
+        state.get_termination_reason(),
+        Some(argmin::core::TerminationReason::SolverConverged)
+    );
+    let u = state
+        .get_best_param()
+        .cloned()
+        .unwrap_or_else(|| u0.to_vec());
+    Ok((u, state.get_best_cost(), converged))
 }
 
 /// The `k`-th Halton point (k >= 1) in `dim` dimensions, components in (0, 1).
@@ -162,16 +194,27 @@ fn signed_scale(s: &crate::problem::ParamInfo) -> f64 {
         .max(f64::MIN_POSITIVE)
 }
 
+/// Where the optimiser starts.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Starts {
+    /// Starting points in natural units (for example a simpler model's estimates extended by
+    /// the new parameters' defaults); polished first.
+    pub informed: Vec<Vec<f64>>,
+    /// Screen only these parameters (the others held at the first informed start, or at
+    /// their defaults); `None` screens them all.
+    pub screen_only: Option<Vec<usize>>,
+}
+
 /// Fits `forward` to `observed +- sigma` (flattened over the fitted times and bins).
-/// `informed` are starting points in natural units (for example a simpler model's estimates);
-/// they are tried first.
 pub fn fit<F: Forward>(
     forward: &F,
+    coarse: Option<&F>,
     observed: &[f64],
     sigma: &[f64],
-    informed: &[Vec<f64>],
+    starts_in: &Starts,
     opts: &EngineOptions,
 ) -> Result<RawFit, EngineError> {
+    let informed = &starts_in.informed;
     let specs = forward.params();
     let p = specs.len();
     if p >= observed.len() {
@@ -194,6 +237,14 @@ pub fn fit<F: Forward>(
         fd_step: opts.fd_step,
         evaluations: std::sync::atomic::AtomicUsize::new(0),
     };
+    let res_coarse = coarse.map(|c| Residuals {
+        forward: c,
+        observed,
+        sigma,
+        fd_step: opts.fd_step,
+        evaluations: std::sync::atomic::AtomicUsize::new(0),
+    });
+    let screen_res = res_coarse.as_ref().unwrap_or(&res);
     // Starts: informed, default, Halton.
     let mut starts: Vec<Vec<f64>> = informed
         .iter()
@@ -208,21 +259,23 @@ pub fn fit<F: Forward>(
             )
         })
         .collect();
+    let default_u = clamp(specs.iter().map(|s| s.to_internal(s.default)).collect());
+    let anchor = starts.first().cloned().unwrap_or_else(|| default_u.clone());
     let n_informed = starts.len() + 1;
-    starts.push(clamp(
-        specs.iter().map(|s| s.to_internal(s.default)).collect(),
-    ));
-    for k in 1..=opts.screen_per_param * p {
-        let h = halton(k, p);
-        starts.push(
-            specs
-                .iter()
-                .zip(&h)
-                .map(|(s, &x)| screen_point(s, x))
-                .collect(),
-        );
+    starts.push(default_u);
+    let dims: Vec<usize> = match &starts_in.screen_only {
+        Some(d) => d.iter().copied().filter(|&i| i < p).collect(),
+        None => (0..p).collect(),
+    };
+    for k in 1..=opts.screen_per_param * dims.len() {
+        let h = halton(k, dims.len());
+        let mut u = anchor.clone();
+        for (&i, &x) in dims.iter().zip(&h) {
+            u[i] = screen_point(&specs[i], x);
+        }
+        starts.push(u);
     }
-    let screened: Vec<f64> = starts.par_iter().map(|u| res.chi2(u)).collect();
+    let screened: Vec<f64> = starts.par_iter().map(|u| screen_res.chi2(u)).collect();
     if screened.iter().all(|c| !c.is_finite()) {
         let first = forward
             .evaluate(&res.natural(&starts[0]))
@@ -253,7 +306,7 @@ pub fn fit<F: Forward>(
         }
     }
     let mut best: Option<(Vec<f64>, f64, bool)> = None;
-    let mut minima: Vec<f64> = Vec::new();
+    let mut minima: Vec<(Vec<f64>, f64)> = Vec::new();
     let mut polish_runs = 0;
     for &i in order.iter() {
         if polish_runs >= opts.max_polish {
@@ -267,25 +320,11 @@ pub fn fit<F: Forward>(
             continue;
         }
         polish_runs += 1;
-        let solver = BoundedLevenbergMarquardt::new(lower.clone(), upper.clone());
-        let run = Executor::new(&res, solver)
-            .configure(|s| s.param(starts[i].clone()).max_iters(opts.max_iters))
-            .run()
-            .map_err(|e| EngineError::Optimiser(e.to_string()))?;
-        let state = run.state();
-        let cost = state.get_best_cost();
-        let converged = matches!(
-            state.get_termination_reason(),
-            Some(argmin::core::TerminationReason::SolverConverged)
-        );
-        let u = state
-            .get_best_param()
-            .cloned()
-            .unwrap_or_else(|| starts[i].clone());
+        let (u, cost, converged) = lm_run(screen_res, &starts[i], &lower, &upper, opts.max_iters)?;
         let agrees = minima
             .iter()
-            .any(|&m| (m - cost).abs() <= opts.agree_rtol * m.max(1.0));
-        minima.push(cost);
+            .any(|(_, m)| (m - cost).abs() <= opts.agree_rtol * m.max(1.0));
+        minima.push((u.clone(), cost));
         if best.as_ref().is_none_or(|(_, bc, _)| cost < *bc) {
             best = Some((u, cost, converged));
         }
@@ -293,6 +332,27 @@ pub fn fit<F: Forward>(
         if agrees && (cost - best_cost).abs() <= opts.agree_rtol * best_cost.max(1.0) {
             break;
         }
+    }
+    if coarse.is_some() {
+        // Refine on the full model from the coarse minima within reach of the best one (a
+        // near-degenerate pair of minima may swap order on the finer grid).
+        minima.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let reach = minima.first().map(|m| m.1).unwrap_or(0.0);
+        let mut fine: Option<(Vec<f64>, f64, bool)> = None;
+        let mut seeds: Vec<Vec<f64>> = Vec::new();
+        for (u, c) in &minima {
+            if seeds.len() < 2 && *c <= reach * 1.01 + 4.0 && !seeds.iter().any(|v| near(v, u)) {
+                seeds.push(u.clone());
+            }
+        }
+        for u0 in seeds {
+            let (u, cost, converged) = lm_run(&res, &u0, &lower, &upper, opts.max_iters)?;
+            polish_runs += 1;
+            if fine.as_ref().is_none_or(|(_, bc, _)| cost < *bc) {
+                fine = Some((u, cost, converged));
+            }
+        }
+        best = fine;
     }
     let (u, _, converged) = best.ok_or_else(|| EngineError::Optimiser("no run made".into()))?;
     let residuals = res
@@ -340,7 +400,9 @@ pub fn fit<F: Forward>(
             }
         }
     }
-    let evaluations = res.evaluations.load(std::sync::atomic::Ordering::Relaxed);
+    let load = |r: &Residuals<'_, F>| r.evaluations.load(std::sync::atomic::Ordering::Relaxed);
+    let evaluations = load(&res);
+    let coarse_evaluations = res_coarse.as_ref().map(load).unwrap_or(0);
     Ok(RawFit {
         u,
         params,
@@ -352,6 +414,7 @@ pub fn fit<F: Forward>(
         cov_u,
         cov_scale,
         evaluations,
+        coarse_evaluations,
         polish_runs,
         converged,
     })
@@ -413,7 +476,15 @@ mod tests {
         let truth = [0.6, 7.0];
         let obs = m.evaluate(&truth).unwrap().c.concat();
         let sigma = vec![0.01; obs.len()];
-        let f = fit(&m, &obs, &sigma, &[], &EngineOptions::default()).unwrap();
+        let f = fit(
+            &m,
+            None,
+            &obs,
+            &sigma,
+            &Starts::default(),
+            &EngineOptions::default(),
+        )
+        .unwrap();
         assert!((f.params[0] - 0.6).abs() < 1e-6, "{:?}", f.params);
         assert!((f.params[1] - 7.0).abs() < 1e-5, "{:?}", f.params);
         assert!(f.chi2 < 1e-8);
@@ -449,7 +520,15 @@ mod tests {
         }]);
         // Data exactly on a line, so chi^2 = 0 and no scaling.
         let obs: Vec<f64> = (1..=10).map(|t| 2.0 * t as f64).collect();
-        let f = fit(&m, &obs, &[0.1; 10], &[], &EngineOptions::default()).unwrap();
+        let f = fit(
+            &m,
+            None,
+            &obs,
+            &[0.1; 10],
+            &Starts::default(),
+            &EngineOptions::default(),
+        )
+        .unwrap();
         let sum_t2: f64 = (1..=10).map(|t| (t * t) as f64).sum();
         let var = 0.01 / sum_t2;
         assert!((f.params[0] - 2.0).abs() < 1e-8);
@@ -467,9 +546,10 @@ mod tests {
         let obs = m.evaluate(&[0.6, 7.0]).unwrap().c.concat();
         let f = fit(
             &m,
+            None,
             &obs,
             &vec![0.01; obs.len()],
-            &[],
+            &Starts::default(),
             &EngineOptions::default(),
         )
         .unwrap();

@@ -12,8 +12,17 @@ pub mod data;
 
 pub use data::{DataError, Dataset, Profiles, Row};
 pub mod engine;
+pub mod fit;
 mod linalg;
 pub mod lm;
 pub mod problem;
 pub mod residuals;
 pub mod stats;
+
+pub use fit::{Fit, FitError, FitOptions, fit_model};
+pub use problem::ContinuumForward;
+pub mod diagnose;
+
+pub use diagnose::{
+    AutoDiagnosis, DiagnoseOptions, Diagnosis, Library, Verdict, diagnose, diagnose_auto,
+};

@@ -169,3 +169,85 @@ impl<F: Forward> Jacobian for &Residuals<'_, F> {
         Ok(jac)
     }
 }
+
+/// The continuum model as a [`Forward`] model of a dataset: one transient solve from the
+/// measured initial profile, model values as bin averages at the fitted times.
+///
+/// The flow profile is the dataset's: bin centres, the shear rate of each bin (its mean over
+/// the times) and the granular temperature where measured; `k_D = 0.01` unless the model
+/// fits it (`diffusion_scale`). Times are counted from the initial profile.
+#[derive(Debug, Clone)]
+pub struct ContinuumForward {
+    /// The model.
+    pub model: continuum::Model,
+    /// Mixture, flow and initial profile.
+    pub problem: continuum::Problem,
+    /// Fitted times minus the initial time [s].
+    pub times: Vec<f64>,
+    /// Solver settings.
+    pub options: continuum::SolverOptions,
+    params: Vec<ParamInfo>,
+}
+
+impl ContinuumForward {
+    /// The forward model of `model` on a dataset's profiles.
+    pub fn new(
+        model: continuum::Model,
+        dataset: &crate::data::Dataset,
+        profiles: &crate::data::Profiles,
+        options: continuum::SolverOptions,
+    ) -> ContinuumForward {
+        let flow = continuum::FlowProfile {
+            height: dataset.height,
+            y: profiles.y.clone(),
+            gamma_dot: profiles.gamma_dot.clone(),
+            temperature: profiles.temperature.clone(),
+        };
+        let mixture = continuum::Mixture {
+            d_small: dataset.d_small,
+            d_large: dataset.d_large,
+        };
+        let problem = continuum::Problem::new(mixture, flow, profiles.c[0].clone());
+        let t0 = profiles.times[0];
+        let params = model
+            .param_specs()
+            .into_iter()
+            .map(|s| ParamInfo {
+                name: s.name,
+                default: s.default,
+                lower: s.lower,
+                upper: s.upper,
+                log_scale: s.log_scale && s.lower > 0.0,
+            })
+            .collect();
+        ContinuumForward {
+            model,
+            problem,
+            times: profiles.times[1..].iter().map(|t| t - t0).collect(),
+            options,
+            params,
+        }
+    }
+}
+
+impl Forward for ContinuumForward {
+    fn params(&self) -> &[ParamInfo] {
+        &self.params
+    }
+
+    fn evaluate(&self, params: &[f64]) -> Result<ModelOutput, String> {
+        let sol = continuum::solve_bins(
+            &self.model,
+            params,
+            &self.problem,
+            &self.times,
+            &self.options,
+        )
+        .map_err(|e| e.to_string())?;
+        Ok(ModelOutput {
+            c: sol.c,
+            min_c: sol.min_c,
+            max_c: sol.max_c,
+        })
+    }
+}

@@ -1,0 +1,678 @@
+//! Diagnosis: where a fitted model fails, which effect is missing, and the verdict.
+//!
+//! 1. The model is fitted; its residuals are analysed ([`crate::residuals`]).
+//! 2. Every effect of the candidate library that the model lacks is added in turn and the
+//!    model refitted (starting from the current estimates, the new parameters screened over
+//!    their range). Candidates are ranked by `delta AIC = AIC(model + effect) - AIC(model)`.
+//!    Where the candidate adds `df > 0` parameters the models are nested and the
+//!    likelihood-ratio statistic `LR = chi^2(model) - chi^2(model + effect)` has p-value
+//!    `P(chi^2_df > LR)` (Wilks); where it adds none (a different functional form) no p-value
+//!    is defined. A candidate is accepted when `delta AIC <= -10` and, where defined, `p < 0.001`.
+//! 3. Candidates within 2 AIC units of the best are indistinguishable by these data; for each
+//!    such pair the two fitted models are run under other conditions (a longer run, other mean
+//!    compositions, another shear-rate profile) to find the measurement that separates them.
+//! 4. Verdict: `add` (the best accepted candidate), else `adequate` when `chi^2_red <= 1.5`
+//!    and the residuals show no systematic structure, else `unexplained` (with where).
+//!
+//! [`diagnose_auto`] repeats: add the suggested effect, diagnose again, until `adequate` or
+//! `unexplained`, keeping the error history.
+
+use crate::data::{Dataset, Profiles};
+use crate::engine::Starts;
+use crate::fit::{Fit, FitError, FitOptions, effect_list, fit_with_starts};
+use crate::residuals::{ResidualAnalysis, analyse};
+use crate::stats::chi2_sf;
+use continuum::{Effect, Model};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::Arc;
+
+/// Makes a fresh instance of an effect (a model takes ownership of its effects).
+pub type EffectFactory = Arc<dyn Fn() -> Box<dyn Effect> + Send + Sync>;
+
+/// The effects the diagnosis tries, by name.
+#[derive(Clone)]
+pub struct Library {
+    entries: Vec<(String, EffectFactory)>,
+}
+
+impl std::fmt::Debug for Library {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.names()).finish()
+    }
+}
+
+impl Library {
+    /// The continuum crate's library effects ([`continuum::library_effect_names`]).
+    pub fn standard() -> Library {
+        let entries = continuum::library_effect_names()
+            .iter()
+            .map(|&name| {
+                let f: EffectFactory = Arc::new(move || {
+                    continuum::library_effect(name).expect("library name resolves to its effect")
+                });
+                (name.to_string(), f)
+            })
+            .collect();
+        Library { entries }
+    }
+
+    /// An empty library.
+    pub fn empty() -> Library {
+        Library {
+            entries: Vec::new(),
+        }
+    }
+
+    /// Adds a (user-defined) effect; it replaces a library entry of the same name.
+    pub fn with(mut self, factory: EffectFactory) -> Library {
+        let name = factory().name().to_string();
+        self.entries.retain(|(n, _)| *n != name);
+        self.entries.push((name, factory));
+        self
+    }
+
+    /// The effect names, in order.
+    pub fn names(&self) -> Vec<String> {
+        self.entries.iter().map(|(n, _)| n.clone()).collect()
+    }
+
+    /// A fresh instance of effect `name`.
+    pub fn make(&self, name: &str) -> Option<Box<dyn Effect>> {
+        self.entries
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, f)| f())
+    }
+
+    /// A model from effect names of this library (`linear` adds nothing).
+    pub fn model(&self, names: &[String]) -> Result<Model, FitError> {
+        let mut m = Model::linear();
+        for n in names {
+            if n == "linear" {
+                continue;
+            }
+            let e = self.make(n).ok_or_else(|| {
+                FitError::Model(format!(
+                    "unknown effect `{n}`; valid names: linear, {}",
+                    self.names().join(", ")
+                ))
+            })?;
+            m = m
+                .with_effect(e)
+                .map_err(|e| FitError::Model(e.to_string()))?;
+        }
+        Ok(m)
+    }
+}
+
+/// Settings of the diagnosis.
+#[derive(Debug, Clone)]
+pub struct DiagnoseOptions {
+    /// Fit settings.
+    pub fit: FitOptions,
+    /// Candidate effects.
+    pub library: Library,
+    /// `delta AIC` at or below which a candidate can be accepted (default -10).
+    pub accept_delta_aic: f64,
+    /// Likelihood-ratio p-value below which a candidate can be accepted (default 1e-3).
+    pub accept_p: f64,
+    /// AIC window within which candidates are indistinguishable (default 2).
+    pub indistinguishable_aic: f64,
+    /// `chi^2_red` at or below which a model can be adequate (default 1.5).
+    pub adequate_chi2_red: f64,
+}
+
+impl Default for DiagnoseOptions {
+    fn default() -> Self {
+        Self {
+            fit: FitOptions::default(),
+            library: Library::standard(),
+            accept_delta_aic: -10.0,
+            accept_p: 1e-3,
+            indistinguishable_aic: 2.0,
+            adequate_chi2_red: 1.5,
+        }
+    }
+}
+
+/// One candidate effect, refitted.
+#[derive(Debug, Clone, Serialize)]
+pub struct Candidate {
+    /// The effect added.
+    pub effect: String,
+    /// One-line physical explanation.
+    pub explanation: String,
+    /// `AIC(model + effect) - AIC(model)`.
+    pub delta_aic: f64,
+    /// Likelihood-ratio p-value (`None` where the candidate adds no parameter).
+    pub p_value: Option<f64>,
+    /// `LR = chi^2(model) - chi^2(model + effect)`.
+    pub lr: f64,
+    /// Parameters added.
+    pub df: usize,
+    /// Whether the candidate meets the acceptance rule.
+    pub accepted: bool,
+    /// The refit.
+    pub fit: Fit,
+    /// The model refitted (the current model plus the effect).
+    #[serde(skip)]
+    pub model: Model,
+}
+
+/// A verdict on a model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Verdict {
+    /// No effect is missing and the fit is within the noise.
+    Adequate,
+    /// An effect should be added (`suggested`).
+    Add,
+    /// The misfit is real but no candidate explains it.
+    Unexplained,
+}
+
+impl Verdict {
+    /// `adequate`, `add` or `unexplained`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Verdict::Adequate => "adequate",
+            Verdict::Add => "add",
+            Verdict::Unexplained => "unexplained",
+        }
+    }
+}
+
+/// The diagnosis of one model on one dataset.
+#[derive(Debug, Clone, Serialize)]
+pub struct Diagnosis {
+    /// The fitted model.
+    pub base: Fit,
+    /// Its residual analysis.
+    pub residuals: ResidualAnalysis,
+    /// Candidates, best (lowest `delta AIC`) first.
+    pub candidates: Vec<Candidate>,
+    /// Effects skipped, with the reason (for example no temperature profile).
+    pub skipped: Vec<(String, String)>,
+    /// Names of the candidates within the AIC window of the best (the best included), when the
+    /// best is accepted and at least one other is that close.
+    pub indistinguishable: Vec<String>,
+    /// For each indistinguishable pair, the measurement that would tell them apart.
+    pub distinguish: Vec<String>,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// The suggested effect (with `add`).
+    pub suggested: Option<String>,
+    /// The verdict in words.
+    pub summary: String,
+}
+
+impl Diagnosis {
+    /// The JSON document of the command-line contract (`base`, `candidates` with `effect`,
+    /// `delta_aic`, `p_value`, `chi2_red`, `params`, `indistinguishable`, `regions`,
+    /// `verdict`, `suggested`), with the extra keys `residuals`, `distinguish`, `skipped`,
+    /// `summary`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let cands: Vec<serde_json::Value> = self
+            .candidates
+            .iter()
+            .map(|c| {
+                let fj = c.fit.to_json();
+                serde_json::json!({
+                    "effect": c.effect,
+                    "delta_aic": c.delta_aic,
+                    "p_value": c.p_value,
+                    "chi2_red": c.fit.chi2_red,
+                    "params": fj["params"],
+                    "rmse": c.fit.rmse,
+                    "aic": c.fit.aic,
+                    "lr": c.lr,
+                    "df": c.df,
+                    "accepted": c.accepted,
+                    "explanation": c.explanation,
+                    "effects": c.fit.effects,
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "base": self.base.to_json(),
+            "candidates": cands,
+            "indistinguishable": self.indistinguishable,
+            "distinguish": self.distinguish,
+            "regions": self.residuals.regions,
+            "verdict": self.verdict.as_str(),
+            "suggested": self.suggested,
+            "summary": self.summary,
+            "skipped": self.skipped.iter().map(|(n, why)| serde_json::json!({"effect": n, "reason": why})).collect::<Vec<_>>(),
+            "residuals": {
+                "runs_y": self.residuals.runs_y,
+                "runs_t": self.residuals.runs_t,
+                "correlations": self.residuals.correlations,
+                "leaves_unit_interval": self.base.leaves_unit_interval,
+                "min_c": self.base.min_c,
+                "max_c": self.base.max_c,
+            },
+        })
+    }
+}
+
+/// Diagnoses `model` on `dataset`: fits it, then everything in the module documentation.
+pub fn diagnose(
+    dataset: &Dataset,
+    model: &Model,
+    opts: &DiagnoseOptions,
+) -> Result<Diagnosis, FitError> {
+    let profiles = dataset.profiles()?;
+    let base = fit_with_starts(dataset, &profiles, model, &Starts::default(), &opts.fit)?;
+    diagnose_fitted(dataset, &profiles, model, base, opts)
+}
+
+/// Diagnoses a model whose fit is already known.
+pub fn diagnose_fitted(
+    dataset: &Dataset,
+    profiles: &Profiles,
+    model: &Model,
+    base: Fit,
+    opts: &DiagnoseOptions,
+) -> Result<Diagnosis, FitError> {
+    let residuals = analyse(profiles, &base.model, dataset.height);
+    let present = model.effect_names();
+    let mut skipped = Vec::new();
+    let mut tries: Vec<(String, Model, String)> = Vec::new();
+    for name in opts.library.names() {
+        if present.contains(&name) {
+            continue;
+        }
+        let Some(effect) = opts.library.make(&name) else {
+            continue;
+        };
+        if effect.needs_temperature() && profiles.temperature.is_none() {
+            skipped.push((
+                name,
+                "needs a granular-temperature profile (column T), which the dataset lacks".into(),
+            ));
+            continue;
+        }
+        let explanation = effect.explanation().to_string();
+        match model.clone().with_effect(effect) {
+            Ok(m) => tries.push((name, m, explanation)),
+            Err(e) => skipped.push((name, e.to_string())),
+        }
+    }
+    // An effect without parameters that leaves the model unchanged on these data (a local
+    // shear rate where the measured one is uniform) is no alternative: skip it.
+    let inert: Vec<bool> = tries
+        .par_iter()
+        .map(|(_, m, _)| {
+            if m.param_specs().len() != base.n_params {
+                return false;
+            }
+            let f = crate::problem::ContinuumForward::new(
+                m.clone(),
+                dataset,
+                profiles,
+                opts.fit.solver.clone(),
+            );
+            use crate::problem::Forward;
+            f.evaluate(&base.values()).is_ok_and(|out| {
+                out.c
+                    .iter()
+                    .flatten()
+                    .zip(base.model.iter().flatten())
+                    .all(|(a, b)| (a - b).abs() <= 1e-9)
+            })
+        })
+        .collect();
+    let tries: Vec<(String, Model, String)> = tries
+        .into_iter()
+        .zip(inert)
+        .filter_map(|(t, inert)| {
+            if inert {
+                skipped.push((
+                    t.0,
+                    "leaves the model unchanged on these data (for example a local shear rate \
+                     where the measured one is uniform)"
+                        .into(),
+                ));
+                None
+            } else {
+                Some(t)
+            }
+        })
+        .collect();
+    let base_values = base.values();
+    let k_base = base.n_params;
+    let results: Vec<Result<Candidate, FitError>> = tries
+        .par_iter()
+        .map(|(name, m, explanation)| {
+            let specs = m.param_specs();
+            // The model's own parameters keep their estimates; the new ones start at their
+            // defaults and are screened.
+            let mut start: Vec<f64> = Vec::with_capacity(specs.len());
+            let mut new_dims = Vec::new();
+            for (i, s) in specs.iter().enumerate() {
+                if i < base_values.len() && base.params[i].name == s.name {
+                    start.push(base_values[i]);
+                } else {
+                    start.push(s.default);
+                    new_dims.push(i);
+                }
+            }
+            let starts = Starts {
+                informed: vec![start],
+                screen_only: if new_dims.is_empty() {
+                    None
+                } else {
+                    Some(new_dims)
+                },
+            };
+            let fit = fit_with_starts(dataset, profiles, m, &starts, &opts.fit)?;
+            let df = fit.n_params.saturating_sub(k_base);
+            let lr = base.chi2 - fit.chi2;
+            let p_value = (df > 0).then(|| chi2_sf(lr.max(0.0), df as f64));
+            let delta_aic = fit.aic - base.aic;
+            let accepted =
+                delta_aic <= opts.accept_delta_aic && p_value.is_none_or(|p| p < opts.accept_p);
+            Ok(Candidate {
+                effect: name.clone(),
+                explanation: explanation.clone(),
+                delta_aic,
+                p_value,
+                lr,
+                df,
+                accepted,
+                fit,
+                model: m.clone(),
+            })
+        })
+        .collect();
+    let mut candidates = Vec::new();
+    for (r, (name, _, _)) in results.into_iter().zip(&tries) {
+        match r {
+            Ok(c) => candidates.push(c),
+            Err(e) => skipped.push((name.clone(), format!("refit failed: {e}"))),
+        }
+    }
+    candidates.sort_by(|a, b| a.delta_aic.total_cmp(&b.delta_aic));
+    let mut indistinguishable = Vec::new();
+    let mut distinguish = Vec::new();
+    if let Some(best) = candidates.first().filter(|c| c.accepted) {
+        let close: Vec<&Candidate> = candidates
+            .iter()
+            .filter(|c| c.delta_aic - best.delta_aic <= opts.indistinguishable_aic)
+            .collect();
+        if close.len() >= 2 {
+            indistinguishable = close.iter().map(|c| c.effect.clone()).collect();
+            for other in &close[1..] {
+                distinguish.push(separating_measurement(
+                    dataset, profiles, best, other, &opts.fit,
+                ));
+            }
+        }
+    }
+    let best_accepted = candidates.iter().find(|c| c.accepted);
+    let (verdict, suggested) = match best_accepted {
+        Some(c) => (Verdict::Add, Some(c.effect.clone())),
+        None if base.chi2_red <= opts.adequate_chi2_red && !residuals.systematic() => {
+            (Verdict::Adequate, None)
+        }
+        None => (Verdict::Unexplained, None),
+    };
+    let summary = summarise(&base, &residuals, verdict, best_accepted, opts);
+    Ok(Diagnosis {
+        base,
+        residuals,
+        candidates,
+        skipped,
+        indistinguishable,
+        distinguish,
+        verdict,
+        suggested,
+        summary,
+    })
+}
+
+fn summarise(
+    base: &Fit,
+    res: &ResidualAnalysis,
+    verdict: Verdict,
+    best: Option<&Candidate>,
+    opts: &DiagnoseOptions,
+) -> String {
+    let model = base.effects.join(" + ");
+    let mut s = match verdict {
+        Verdict::Add => {
+            let c = best.expect("add has a candidate");
+            format!(
+                "add `{}`: {} (delta AIC {:.1}{}; chi2_red {:.3} -> {:.3})",
+                c.effect,
+                c.explanation,
+                c.delta_aic,
+                c.p_value
+                    .map(|p| format!(", LR p = {p:.2e}"))
+                    .unwrap_or_default(),
+                base.chi2_red,
+                c.fit.chi2_red
+            )
+        }
+        Verdict::Adequate => format!(
+            "adequate: `{model}` fits within the noise (chi2_red {:.3} <= {}), its residuals show \
+             no systematic structure and no candidate effect is supported",
+            base.chi2_red, opts.adequate_chi2_red
+        ),
+        Verdict::Unexplained => format!(
+            "unexplained: `{model}` misfits (chi2_red {:.3}{}) and no candidate effect explains it",
+            base.chi2_red,
+            if res.systematic() {
+                ", systematic residuals"
+            } else {
+                ""
+            }
+        ),
+    };
+    if verdict != Verdict::Add && !res.regions.is_empty() {
+        s.push_str("; where: ");
+        let texts: Vec<&str> = res
+            .regions
+            .iter()
+            .take(3)
+            .map(|r| r.text.as_str())
+            .collect();
+        s.push_str(&texts.join("; "));
+    }
+    if base.leaves_unit_interval {
+        s.push_str(&format!(
+            "; the fitted profile leaves [0, 1] (c from {:.3} to {:.3})",
+            base.min_c, base.max_c
+        ));
+    }
+    s
+}
+
+/// Runs both fitted candidates under other conditions and says which separates them most.
+fn separating_measurement(
+    dataset: &Dataset,
+    profiles: &Profiles,
+    a: &Candidate,
+    b: &Candidate,
+    opts: &FitOptions,
+) -> String {
+    let (ma, mb) = (&a.model, &b.model);
+    let err = {
+        let mut e: Vec<f64> = profiles.c_err[1..].concat();
+        e.sort_by(f64::total_cmp);
+        e[e.len() / 2]
+    };
+    let t_last = *profiles.times.last().unwrap_or(&0.0) - profiles.times[0];
+    let nb = profiles.n_bins();
+    let gbar = profiles.gamma_dot.iter().sum::<f64>() / nb as f64;
+    let mut conditions: Vec<(String, continuum::Problem, Vec<f64>)> = Vec::new();
+    let flow = continuum::FlowProfile {
+        height: dataset.height,
+        y: profiles.y.clone(),
+        gamma_dot: profiles.gamma_dot.clone(),
+        temperature: profiles.temperature.clone(),
+    };
+    let mixture = continuum::Mixture {
+        d_small: dataset.d_small,
+        d_large: dataset.d_large,
+    };
+    let times: Vec<f64> = (1..=8).map(|i| t_last * i as f64 / 2.0).collect();
+    conditions.push((
+        format!("the same run continued to t = {} s", 4.0 * t_last),
+        continuum::Problem::new(mixture, flow.clone(), profiles.c[0].clone()),
+        times.clone(),
+    ));
+    for c in [0.2, 0.8] {
+        if (c - dataset.c_mean).abs() > 0.1 {
+            conditions.push((
+                format!("a run started well mixed at c_mean = {c}"),
+                continuum::Problem::well_mixed(mixture, flow.clone(), c),
+                times.clone(),
+            ));
+        }
+    }
+    // A shear rate falling linearly from 1.5 gbar at the base to 0.5 gbar at the surface.
+    let mut sheared = flow.clone();
+    sheared.gamma_dot = profiles
+        .y
+        .iter()
+        .map(|y| gbar * (1.5 - y / dataset.height))
+        .collect();
+    conditions.push((
+        "a flow whose shear rate falls from 1.5 gbar at the base to 0.5 gbar at the surface".into(),
+        continuum::Problem::new(mixture, sheared, profiles.c[0].clone()),
+        times,
+    ));
+    let mut best: Option<(f64, String, f64, f64)> = None;
+    for (label, problem, times) in &conditions {
+        let run = |m: &Model, p: &[f64]| {
+            continuum::solve_bins(m, p, problem, times, &opts.solver)
+                .ok()
+                .map(|s| s.c)
+        };
+        let (Some(ca), Some(cb)) = (run(ma, &a.fit.values()), run(mb, &b.fit.values())) else {
+            continue;
+        };
+        for (i, (ra, rb)) in ca.iter().zip(&cb).enumerate() {
+            for (k, (x, y)) in ra.iter().zip(rb).enumerate() {
+                let d = (x - y).abs();
+                if best.as_ref().is_none_or(|b| d > b.0) {
+                    best = Some((d, label.clone(), times[i], profiles.y[k]));
+                }
+            }
+        }
+    }
+    match best {
+        Some((d, label, t, y)) if d > err => format!(
+            "`{}` and `{}` fit these data equally well; {label} separates them: they differ by \
+             {d:.3} in c at y = {:.2} H, t = {t} s, so a measurement there with c_err below \
+             {:.3} tells them apart",
+            a.effect,
+            b.effect,
+            y / dataset.height,
+            d / 3.0
+        ),
+        Some((d, _, _, _)) => format!(
+            "`{}` and `{}` fit these data equally well and stay within {d:.1e} in c under every \
+             other condition tried (longer run, other compositions, another shear profile), \
+             below the present c_err of {err:.3}: as fitted they describe the same physics here; \
+             only profiles with c_err well below {d:.1e} could separate them",
+            a.effect, b.effect
+        ),
+        None => format!(
+            "`{}` and `{}` fit these data equally well (delta AIC within 2)",
+            a.effect, b.effect
+        ),
+    }
+}
+
+/// One step of the `--auto` loop.
+#[derive(Debug, Clone, Serialize)]
+pub struct Step {
+    /// The model's effects.
+    pub effects: Vec<String>,
+    /// Its `chi^2_red`.
+    pub chi2_red: f64,
+    /// Its RMSE.
+    pub rmse: f64,
+    /// Its AIC.
+    pub aic: f64,
+}
+
+/// The `--auto` loop's outcome.
+#[derive(Debug, Clone, Serialize)]
+pub struct AutoDiagnosis {
+    /// The error history, one step per model.
+    pub steps: Vec<Step>,
+    /// The diagnosis at each step.
+    pub history: Vec<Diagnosis>,
+}
+
+impl AutoDiagnosis {
+    /// The last diagnosis (its verdict is the final one).
+    pub fn last(&self) -> &Diagnosis {
+        self.history.last().expect("at least one step")
+    }
+
+    /// The final model's fit.
+    pub fn final_fit(&self) -> &Fit {
+        &self.last().base
+    }
+
+    /// The JSON document: the last diagnosis (see [`Diagnosis::to_json`]; `verdict` is the
+    /// final one) with `steps` (`effects`, `chi2_red`, `rmse`, `aic`), `final` (the final fit)
+    /// and `history` (the diagnosis at every step).
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut v = self.last().to_json();
+        v["steps"] = serde_json::to_value(&self.steps).unwrap_or_default();
+        v["final"] = self.final_fit().to_json();
+        v["history"] = serde_json::Value::Array(
+            self.history
+                .iter()
+                .map(|d| {
+                    serde_json::json!({
+                        "effects": d.base.effects,
+                        "verdict": d.verdict.as_str(),
+                        "suggested": d.suggested,
+                        "summary": d.summary,
+                        "regions": d.residuals.regions,
+                    })
+                })
+                .collect(),
+        );
+        v
+    }
+}
+
+/// Diagnoses, adds the suggested effect, and repeats until the verdict is `adequate` or
+/// `unexplained` (or the library is exhausted).
+pub fn diagnose_auto(
+    dataset: &Dataset,
+    model: &Model,
+    opts: &DiagnoseOptions,
+) -> Result<AutoDiagnosis, FitError> {
+    let profiles = dataset.profiles()?;
+    let mut model = model.clone();
+    let mut fit = fit_with_starts(dataset, &profiles, &model, &Starts::default(), &opts.fit)?;
+    let mut steps = Vec::new();
+    let mut history: Vec<Diagnosis> = Vec::new();
+    loop {
+        steps.push(Step {
+            effects: effect_list(&model),
+            chi2_red: fit.chi2_red,
+            rmse: fit.rmse,
+            aic: fit.aic,
+        });
+        let d = diagnose_fitted(dataset, &profiles, &model, fit, opts)?;
+        let next = match (&d.verdict, &d.suggested) {
+            (Verdict::Add, Some(name)) => d.candidates.iter().find(|c| &c.effect == name).cloned(),
+            _ => None,
+        };
+        history.push(d);
+        let Some(c) = next else { break };
+        model = c.model;
+        fit = c.fit;
+    }
+    Ok(AutoDiagnosis { steps, history })
+}

@@ -1,0 +1,478 @@
+//! Fitting the continuum model to a dataset: estimates with standard errors and 95 %
+//! intervals, the correlation matrix, goodness of fit, information criteria and the
+//! closed-form predictions with propagated uncertainty.
+//!
+//! Statistics (n fitted values, k parameters, `r_i = (m_i - c_i) / c_err_i`):
+//! - `chi^2 = sum r_i^2`, `chi^2_red = chi^2 / (n - k)`, `RMSE = sqrt(mean (m_i - c_i)^2)`
+//!   (in units of `c`).
+//! - Gaussian log-likelihood with the given `c_err`:
+//!   `-2 ln L = chi^2 + sum ln(2 pi c_err_i^2)`; `AIC = -2 ln L + 2k`, `BIC = -2 ln L + k ln n`.
+//!   `k` counts every parameter of the model, also one that ends on a bound.
+//! - Covariance in optimiser coordinates `Cov(u) = s (J^T J)^{-1}`, `s = max(1, chi^2_red)`
+//!   (see [`crate::engine::RawFit::cov_scale`]). A log-scaled parameter `p = e^u` gets
+//!   `std_err = p sd(u)` and the interval `p exp(+-t sd(u))`; a linear one `p +- t sd(p)`;
+//!   `t` is Student's 0.975 quantile with `n - k` degrees of freedom. A parameter on a bound
+//!   has no standard error and no interval (`at_bound` says which bound).
+//! - Predictions (eqs. 4.8, 4.9 of the source) from `beta`, `alpha` (0 without `asymmetric`)
+//!   and `k_D` (0.01 without `diffusion_scale`), at the dataset's `c_mean`, size ratio and
+//!   depth-averaged shear rate `gbar`:
+//!   `t_S = 1 / (k_D [beta + (1 - c) alpha] (1 - dbar) gbar)` (with `k_D = 0.01` the source's
+//!   `100 / (...)`), `f_crit = 1 / t_S`, `L_crit = U_avg t_S` with `U_avg` the depth mean of the
+//!   dataset's `vx` where present, else `L_crit = H / (2 k_D [...] (1 - dbar))` (the source's
+//!   `50 H / [...]`, from `U_avg = gbar H / 2`). Uncertainty by the delta method through the
+//!   covariance of the free parameters; the interval of a positive prediction is taken on its
+//!   log (`value exp(+-t sd(ln value))`), so it stays positive.
+
+use crate::data::{DataError, Dataset, Profiles};
+use crate::engine::{self, Bound, EngineError, EngineOptions, RawFit, Starts};
+use crate::problem::{ContinuumForward, Forward};
+use crate::stats::{chi2_sf, student_t_quantile};
+use continuum::{Model, SolverOptions};
+use serde::Serialize;
+
+/// Settings of a fit.
+#[derive(Debug, Clone)]
+pub struct FitOptions {
+    /// Continuum solver settings (the reported fit and its statistics use these).
+    pub solver: SolverOptions,
+    /// Solver settings of the coarse model used for screening and the first polishing
+    /// (default: about 24 cells over the depth, `rtol = 1e-3`); `None` uses `solver`
+    /// throughout.
+    pub coarse_solver: Option<SolverOptions>,
+    /// Multi-start least-squares settings.
+    pub engine: EngineOptions,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            solver: SolverOptions::default(),
+            coarse_solver: Some(SolverOptions {
+                cells_per_bin: 0,
+                rtol: 1e-3,
+                atol: 1e-5,
+                ..SolverOptions::default()
+            }),
+            engine: EngineOptions::default(),
+        }
+    }
+}
+
+/// The coarse solver settings for `nbins` bins: `cells_per_bin = 0` means "about 24 cells".
+fn coarse_for(opts: &SolverOptions, nbins: usize) -> SolverOptions {
+    let mut o = opts.clone();
+    if o.cells_per_bin == 0 {
+        o.cells_per_bin = 24_usize.div_ceil(nbins.max(1)).max(1);
+    }
+    o
+}
+
+/// Why a fit failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FitError {
+    /// The dataset is not valid.
+    #[error(transparent)]
+    Data(#[from] DataError),
+    /// The model cannot be built or does not suit the data.
+    #[error("model: {0}")]
+    Model(String),
+    /// The least-squares problem failed.
+    #[error("fitting {effects}: {source}")]
+    Engine {
+        /// The model's effects (`linear` for the base model).
+        effects: String,
+        /// What failed.
+        source: EngineError,
+    },
+}
+
+/// One parameter's estimate.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParamEstimate {
+    /// Name.
+    pub name: String,
+    /// Estimate (natural units).
+    pub value: f64,
+    /// Standard error; `None` on a bound or where the data do not determine it.
+    pub std_err: Option<f64>,
+    /// 95 % confidence interval; `None` on a bound or where undetermined.
+    pub ci95: Option<[f64; 2]>,
+    /// The bound it ended on.
+    pub at_bound: Option<Bound>,
+    /// Whether the data leave it undetermined (a flat direction of chi^2).
+    pub undetermined: bool,
+    /// Fitted on a log scale.
+    pub log_scale: bool,
+}
+
+/// A closed-form prediction with its propagated uncertainty.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Prediction {
+    /// Value; `None` where undefined (no net segregation, `[beta + (1-c) alpha] <= 0`).
+    pub value: Option<f64>,
+    /// Delta-method standard error.
+    pub std_err: Option<f64>,
+    /// 95 % interval.
+    pub ci95: Option<[f64; 2]>,
+}
+
+/// `t_S`, `f_crit` and `L_crit`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[allow(non_snake_case)]
+pub struct Predictions {
+    /// Segregation time [s].
+    pub t_S: Prediction,
+    /// Critical forcing frequency [1/s].
+    pub f_crit: Prediction,
+    /// Critical chute length [m].
+    pub L_crit: Prediction,
+    /// How `L_crit` was obtained: `vx` (mean of the dataset's velocity) or `height`.
+    pub l_crit_from: String,
+}
+
+/// A fitted model.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fit {
+    /// The effects (`["linear"]` for the base model).
+    pub effects: Vec<String>,
+    /// Estimates, in the model's parameter order (`beta` first).
+    pub params: Vec<ParamEstimate>,
+    /// `chi^2`.
+    pub chi2: f64,
+    /// `chi^2 / (n - k)`.
+    pub chi2_red: f64,
+    /// Upper-tail probability of `chi^2` with `n - k` degrees of freedom.
+    pub chi2_p_value: f64,
+    /// Root-mean-square misfit in units of `c`.
+    pub rmse: f64,
+    /// Akaike information criterion.
+    pub aic: f64,
+    /// Bayesian information criterion.
+    pub bic: f64,
+    /// Fitted values `n`.
+    pub n_points: usize,
+    /// Parameters `k`.
+    pub n_params: usize,
+    /// Factor applied to `(J^T J)^{-1}`.
+    pub cov_scale: f64,
+    /// Correlation matrix of the estimates (`None` where a parameter has no variance).
+    pub correlation: Vec<Vec<Option<f64>>>,
+    /// Closed-form predictions.
+    pub predictions: Predictions,
+    /// Smallest concentration in the solution.
+    pub min_c: f64,
+    /// Largest concentration in the solution.
+    pub max_c: f64,
+    /// Whether the prediction leaves `[0, 1]` (by more than 1e-6).
+    pub leaves_unit_interval: bool,
+    /// Full-model evaluations (solver runs) spent.
+    pub evaluations: usize,
+    /// Coarse-model evaluations spent.
+    pub coarse_evaluations: usize,
+    /// Whether the optimiser met its convergence test.
+    pub converged: bool,
+    /// Model bin averages at the fitted times, `[time][bin]`.
+    #[serde(skip)]
+    pub model: Vec<Vec<f64>>,
+    /// Covariance in optimiser coordinates.
+    #[serde(skip)]
+    pub cov_u: Vec<Vec<f64>>,
+}
+
+impl Fit {
+    /// The estimate of the parameter `name`.
+    pub fn param(&self, name: &str) -> Option<&ParamEstimate> {
+        self.params.iter().find(|p| p.name == name)
+    }
+
+    /// The parameter values in order.
+    pub fn values(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.value).collect()
+    }
+
+    /// The JSON document of the command-line contract: `effects`, `params` (by name, each with
+    /// `value`, `std_err`, `ci95`, plus `at_bound`), `chi2`, `chi2_red`, `rmse`, `aic`, `bic`,
+    /// `predictions` (`t_S`, `f_crit`, `L_crit`, each with `value`, `std_err`, `ci95`), and the
+    /// extra keys `n_points`, `n_params`, `chi2_p_value`, `correlation`, `leaves_unit_interval`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut params = serde_json::Map::new();
+        for p in &self.params {
+            params.insert(
+                p.name.clone(),
+                serde_json::json!({
+                    "value": p.value, "std_err": p.std_err, "ci95": p.ci95,
+                    "at_bound": p.at_bound, "undetermined": p.undetermined,
+                }),
+            );
+        }
+        serde_json::json!({
+            "effects": self.effects,
+            "params": params,
+            "chi2": self.chi2,
+            "chi2_red": self.chi2_red,
+            "rmse": self.rmse,
+            "aic": self.aic,
+            "bic": self.bic,
+            "predictions": self.predictions,
+            "n_points": self.n_points,
+            "n_params": self.n_params,
+            "chi2_p_value": self.chi2_p_value,
+            "correlation": {
+                "names": self.params.iter().map(|p| p.name.clone()).collect::<Vec<_>>(),
+                "matrix": self.correlation,
+            },
+            "leaves_unit_interval": self.leaves_unit_interval,
+            "min_c": self.min_c,
+            "max_c": self.max_c,
+        })
+    }
+}
+
+/// Effect names of a model for reports (`["linear"]` for the base model).
+pub fn effect_list(model: &Model) -> Vec<String> {
+    let names = model.effect_names();
+    if names.is_empty() {
+        vec!["linear".to_string()]
+    } else {
+        names
+    }
+}
+
+/// Checks that the model can run on the dataset (temperature where an effect needs it).
+fn check_model(model: &Model, profiles: &Profiles) -> Result<(), FitError> {
+    if model.needs_temperature() && profiles.temperature.is_none() {
+        return Err(FitError::Model(format!(
+            "{} needs a granular-temperature profile (CSV column `T`), which the dataset lacks",
+            effect_list(model).join(", ")
+        )));
+    }
+    Ok(())
+}
+
+/// Fits `model` to `dataset` from the default starts (see [`crate::engine`]).
+pub fn fit_model(dataset: &Dataset, model: &Model, opts: &FitOptions) -> Result<Fit, FitError> {
+    let profiles = dataset.profiles()?;
+    fit_with_starts(dataset, &profiles, model, &Starts::default(), opts)
+}
+
+/// Fits `model` with the given starting points.
+pub fn fit_with_starts(
+    dataset: &Dataset,
+    profiles: &Profiles,
+    model: &Model,
+    starts: &Starts,
+    opts: &FitOptions,
+) -> Result<Fit, FitError> {
+    check_model(model, profiles)?;
+    let forward = ContinuumForward::new(model.clone(), dataset, profiles, opts.solver.clone());
+    let coarse = opts.coarse_solver.as_ref().map(|c| {
+        ContinuumForward::new(
+            model.clone(),
+            dataset,
+            profiles,
+            coarse_for(c, profiles.n_bins()),
+        )
+    });
+    let observed: Vec<f64> = profiles.c[1..].concat();
+    let sigma: Vec<f64> = profiles.c_err[1..].concat();
+    let raw = engine::fit(
+        &forward,
+        coarse.as_ref(),
+        &observed,
+        &sigma,
+        starts,
+        &opts.engine,
+    )
+    .map_err(|source| FitError::Engine {
+        effects: effect_list(model).join(","),
+        source,
+    })?;
+    Ok(summarise(dataset, profiles, model, &forward, &raw, &sigma))
+}
+
+fn summarise(
+    dataset: &Dataset,
+    profiles: &Profiles,
+    model: &Model,
+    forward: &ContinuumForward,
+    raw: &RawFit,
+    sigma: &[f64],
+) -> Fit {
+    let n = sigma.len();
+    let k = raw.params.len();
+    let dof = (n - k) as f64;
+    let t = student_t_quantile(0.975, dof);
+    let specs = forward.params();
+    let params: Vec<ParamEstimate> = specs
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let value = raw.params[i];
+            let var = raw.cov_u[i][i];
+            let ok = raw.at_bound[i].is_none() && !raw.undetermined[i] && var > 0.0;
+            let sd = var.sqrt();
+            let (std_err, ci95) = if !ok {
+                (None, None)
+            } else if s.log_scale {
+                (
+                    Some(value * sd),
+                    Some([value * (-t * sd).exp(), value * (t * sd).exp()]),
+                )
+            } else {
+                (Some(sd), Some([value - t * sd, value + t * sd]))
+            };
+            ParamEstimate {
+                name: s.name.clone(),
+                value,
+                std_err,
+                ci95,
+                at_bound: raw.at_bound[i],
+                undetermined: raw.undetermined[i],
+                log_scale: s.log_scale,
+            }
+        })
+        .collect();
+    let correlation = (0..k)
+        .map(|i| {
+            (0..k)
+                .map(|j| {
+                    let (a, b) = (raw.cov_u[i][i], raw.cov_u[j][j]);
+                    let ok = |m: usize| {
+                        raw.at_bound[m].is_none() && !raw.undetermined[m] && raw.cov_u[m][m] > 0.0
+                    };
+                    (ok(i) && ok(j)).then(|| raw.cov_u[i][j] / (a * b).sqrt())
+                })
+                .collect()
+        })
+        .collect();
+    let model_c = raw.output.c.clone();
+    let sq: f64 = model_c
+        .iter()
+        .flatten()
+        .zip(profiles.c[1..].iter().flatten())
+        .map(|(m, c)| (m - c) * (m - c))
+        .sum();
+    let log_norm: f64 = sigma
+        .iter()
+        .map(|s| (std::f64::consts::TAU * s * s).ln())
+        .sum();
+    let m2ll = raw.chi2 + log_norm;
+    let predictions = predictions(dataset, profiles, specs, raw, t);
+    Fit {
+        effects: effect_list(model),
+        params,
+        chi2: raw.chi2,
+        chi2_red: raw.chi2 / dof,
+        chi2_p_value: chi2_sf(raw.chi2, dof),
+        rmse: (sq / n as f64).sqrt(),
+        aic: m2ll + 2.0 * k as f64,
+        bic: m2ll + k as f64 * (n as f64).ln(),
+        n_points: n,
+        n_params: k,
+        cov_scale: raw.cov_scale,
+        correlation,
+        predictions,
+        min_c: raw.output.min_c,
+        max_c: raw.output.max_c,
+        leaves_unit_interval: raw.output.min_c < -1e-6 || raw.output.max_c > 1.0 + 1e-6,
+        evaluations: raw.evaluations,
+        coarse_evaluations: raw.coarse_evaluations,
+        converged: raw.converged,
+        model: model_c,
+        cov_u: raw.cov_u.clone(),
+    }
+}
+
+/// `t_S`, `f_crit`, `L_crit` from named parameter values (see the module documentation).
+fn closed_form(
+    dataset: &Dataset,
+    profiles: &Profiles,
+    names: &[crate::problem::ParamInfo],
+    p: &[f64],
+) -> [Option<f64>; 3] {
+    let get = |n: &str| names.iter().position(|s| s.name == n).map(|i| p[i]);
+    let beta = get("beta").unwrap_or(0.0);
+    let alpha = get("alpha").unwrap_or(0.0);
+    let k_d = get("k_D").unwrap_or(continuum::model::DEFAULT_K_D);
+    let dbar = dataset.d_small / dataset.d_large;
+    let gbar = profiles.gamma_dot.iter().sum::<f64>() / profiles.gamma_dot.len() as f64;
+    let strength = beta + (1.0 - dataset.c_mean) * alpha;
+    if !(strength > 0.0 && gbar > 0.0) {
+        return [None, None, None];
+    }
+    let t_s = 1.0 / (k_d * strength * (1.0 - dbar) * gbar);
+    let l_crit = match &profiles.vx {
+        Some(vx) => vx.iter().sum::<f64>() / vx.len() as f64 * t_s,
+        None => dataset.height / (2.0 * k_d * strength * (1.0 - dbar)),
+    };
+    [Some(t_s), Some(1.0 / t_s), Some(l_crit)]
+}
+
+fn predictions(
+    dataset: &Dataset,
+    profiles: &Profiles,
+    specs: &[crate::problem::ParamInfo],
+    raw: &RawFit,
+    t: f64,
+) -> Predictions {
+    let k = raw.params.len();
+    let base = closed_form(dataset, profiles, specs, &raw.params);
+    // Gradients of ln(prediction) in optimiser coordinates, by central differences.
+    let mut grads = vec![vec![0.0; k]; 3];
+    let mut ok = [true; 3];
+    for j in 0..k {
+        if raw.at_bound[j].is_some() || raw.cov_u[j][j] <= 0.0 {
+            continue;
+        }
+        let h = 1e-6 * raw.u[j].abs().max(1.0);
+        let at = |d: f64| {
+            let mut u = raw.u.clone();
+            u[j] += d;
+            let p: Vec<f64> = specs
+                .iter()
+                .zip(&u)
+                .map(|(s, &x)| s.to_natural(x))
+                .collect();
+            closed_form(dataset, profiles, specs, &p)
+        };
+        let (plus, minus) = (at(h), at(-h));
+        for q in 0..3 {
+            match (plus[q], minus[q]) {
+                (Some(a), Some(b)) => grads[q][j] = (a.ln() - b.ln()) / (2.0 * h),
+                _ => ok[q] = false,
+            }
+        }
+    }
+    let make = |q: usize| -> Prediction {
+        let Some(v) = base[q] else {
+            return Prediction {
+                value: None,
+                std_err: None,
+                ci95: None,
+            };
+        };
+        let g = &grads[q];
+        let var: f64 = (0..k)
+            .map(|i| (0..k).map(|j| g[i] * raw.cov_u[i][j] * g[j]).sum::<f64>())
+            .sum();
+        let sd = var.max(0.0).sqrt();
+        let defined = ok[q] && var.is_finite() && !raw.undetermined.iter().any(|&u| u);
+        Prediction {
+            value: Some(v),
+            std_err: defined.then_some(v * sd),
+            ci95: defined.then(|| [v * (-t * sd).exp(), v * (t * sd).exp()]),
+        }
+    };
+    Predictions {
+        t_S: make(0),
+        f_crit: make(1),
+        L_crit: make(2),
+        l_crit_from: if profiles.vx.is_some() {
+            "vx"
+        } else {
+            "height"
+        }
+        .to_string(),
+    }
+}
