@@ -5,8 +5,13 @@
 //! `F_t = F_t0 - k_t v_t dt`, `k_t = 8 G* sqrt(R* alpha)` [N/m] (for the linear model
 //! `k_t = ratio * k_n`), and capped at Coulomb's limit `|F_t| <= mu |F_n|` (Walton & Braun
 //! 1986). Optional viscous tangential damping `-gamma_t v_t` (LIGGGHTS `tangential_damping on`,
-//! `gamma_t = -2 sqrt(5/6) beta sqrt(S_t m*)`, `S_t = 8 G* sqrt(R* alpha)`) is added while the
-//! contact sticks and dropped while it slides.
+//! `gamma_t = -2 sqrt(5/6) beta sqrt(S_t m*)`, `S_t = 8 G* sqrt(R* alpha)`) is added to the
+//! spring force, and the Coulomb cap applies to the total (spring + damping) force, as in
+//! LAMMPS `pair granular`: when `|F_spring - gamma_t v_t| > mu |F_n|` the total is scaled to
+//! `mu |F_n|` and the spring reset to `F_total + gamma_t v_t`. (LIGGGHTS caps the spring only
+//! and adds the damping only while sticking, which lets the total exceed Coulomb's limit at
+//! the first steps of a fast sliding contact, by 3% of the tangential impulse in the oblique
+//! impact test.)
 
 use super::geometry::ContactGeometry;
 use nalgebra::Vector3;
@@ -45,16 +50,20 @@ pub(crate) fn tangential_force(
         };
     }
     ft -= g.tangential_velocity * (kt * dt);
-    let f2 = ft.norm_squared();
+    let total = ft - g.tangential_velocity * gamma_t;
+    let f2 = total.norm_squared();
     if f2 > f_limit * f_limit {
-        // gross sliding: cap the spring at the Coulomb limit, no damping
-        ft *= f_limit / f2.sqrt();
-        *spring = ft;
-        TangentialOut { force: ft }
+        // gross sliding: the total (spring + damping) force is capped at the Coulomb limit
+        // and the spring is set so that spring + damping equals it
+        let capped = if f2 > 0.0 {
+            total * (f_limit / f2.sqrt())
+        } else {
+            total
+        };
+        *spring = capped + g.tangential_velocity * gamma_t;
+        TangentialOut { force: capped }
     } else {
         *spring = ft;
-        TangentialOut {
-            force: ft - g.tangential_velocity * gamma_t,
-        }
+        TangentialOut { force: total }
     }
 }

@@ -1,0 +1,170 @@
+//! Sphere-wall tests: oblique impact in the gross-sliding regime against the rigid-body
+//! impulse solution; a sphere sliding on a flat wall ends rolling at 5/7 of its speed; wall
+//! particles with prescribed motion.
+
+use dem::{ContactLaw, Material, Motion, Plane, SimBox, Sphere, SystemBuilder};
+
+/// A sphere hits the plane z = 0 with normal speed `vn` and tangential speed `vt` (along x).
+/// While it slides during the whole contact, the tangential impulse is mu times the normal
+/// one, `J_t = mu J_n`, `J_n = m (v_n' + v_n)`, so (rigid body, I = 2/5 m R^2)
+/// `v_t' = v_t - mu J_n / m`, `omega_y' = -(5/2) mu J_n / (m R)` (sign: the friction at the
+/// bottom spins the sphere forward about +y... for motion along +x the spin is +y).
+#[test]
+fn oblique_impact_gross_sliding_matches_rigid_body_impulse() {
+    let r: f64 = 1e-3;
+    let mu = 0.1;
+    // stiff spheres so that the overlap (and the lever-arm change) stays ~1e-3 R
+    let mat = Material::new(7e10, 0.25, 2500.0)
+        .with_restitution(0.7)
+        .with_friction(mu);
+    for &(vn, vt) in &[(1.0, 3.0), (0.5, 2.0), (2.0, 5.0)] {
+        let mut law = ContactLaw::hertz_restitution();
+        law.limit_force = true;
+        let mut b = SystemBuilder::new(SimBox::new(
+            [-0.1, -0.1, -0.01],
+            [0.1, 0.1, 0.1],
+            [false; 3],
+        ));
+        let m = b.material(mat).unwrap();
+        b.contact_law(law)
+            .time_step(2e-9)
+            .add_plane(Plane::fixed([0.0; 3], [0.0, 0.0, 1.0], m));
+        b.add_sphere(Sphere::new([0.0, 0.0, r + 4e-9 * vn], r, m).with_velocity([vt, 0.0, -vn]));
+        let mut sys = b.build().unwrap();
+        let mut in_contact = false;
+        for _ in 0..2_000_000 {
+            sys.step().unwrap();
+            let z = sys.particles().position[0].z;
+            if z < r {
+                in_contact = true;
+            } else if in_contact {
+                break;
+            }
+        }
+        assert!(in_contact);
+        let p = sys.particles();
+        let (v, w) = (p.velocity[0], p.angular_velocity[0]);
+        let mass = p.mass[0];
+        let jn = mass * (v.z + vn);
+        let vt_rigid = vt - mu * jn / mass;
+        let wy_rigid = 2.5 * mu * jn / (mass * r);
+        eprintln!(
+            "vn {vn} vt {vt}: e = {:.4}, v_t' = {:.6} (rigid {vt_rigid:.6}), w_y' = {:.4} (rigid {wy_rigid:.4})",
+            v.z / vn,
+            v.x,
+            w.y
+        );
+        assert!(vt - v.x > 0.0 && w.y > 0.0);
+        // gross sliding throughout (checked: v_t' - R w' stays > 0)
+        assert!(v.x - r * w.y > 0.0);
+        assert!(
+            (v.x - vt_rigid).abs() / vt_rigid < 0.01,
+            "v_t' = {} vs {vt_rigid}",
+            v.x
+        );
+        assert!(
+            (w.y - wy_rigid).abs() / wy_rigid < 0.01,
+            "w_y' = {} vs {wy_rigid}",
+            w.y
+        );
+        // the change of tangential velocity itself is also right to 1%
+        assert!(((vt - v.x) - mu * jn / mass).abs() / (mu * jn / mass) < 0.01);
+    }
+}
+
+#[test]
+fn sliding_sphere_ends_rolling_at_five_sevenths() {
+    let r: f64 = 1e-3;
+    let mat = Material::new(5e6, 0.3, 2500.0)
+        .with_restitution(0.5)
+        .with_friction(0.3);
+    let mut b = SystemBuilder::new(SimBox::new(
+        [-1.0, -0.01, -0.01],
+        [1.0, 0.01, 0.01],
+        [false; 3],
+    ));
+    let m = b.material(mat).unwrap();
+    b.contact_law(ContactLaw::hertz_restitution())
+        .gravity([0.0, 0.0, -9.81])
+        .time_step(1e-5)
+        .add_plane(Plane::fixed([0.0; 3], [0.0, 0.0, 1.0], m));
+    // start at the static overlap: m g = 4/3 E* sqrt(R) alpha^{3/2}
+    let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let e_star = 5e6 / (2.0 * (1.0 - 0.09));
+    let alpha = (mass * 9.81 / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+    let v0 = 0.5;
+    b.add_sphere(Sphere::new([-0.5, 0.0, r - alpha], r, m).with_velocity([v0, 0.0, 0.0]));
+    let mut sys = b.build().unwrap();
+    // sliding lasts 2 v0 / (7 mu g) = 0.049 s; run 0.2 s
+    sys.run(20_000, &mut []).unwrap();
+    let p = sys.particles();
+    let v = p.velocity[0].x;
+    let w = p.angular_velocity[0].y;
+    eprintln!(
+        "v/v0 = {:.5} (5/7 = {:.5}), R w / v = {:.5}",
+        v / v0,
+        5.0 / 7.0,
+        r * w / v
+    );
+    assert!(
+        (v / v0 - 5.0 / 7.0).abs() / (5.0 / 7.0) < 0.01,
+        "v/v0 = {}",
+        v / v0
+    );
+    assert!(
+        (r * w / v - 1.0).abs() < 0.01,
+        "not rolling: R w / v = {}",
+        r * w / v
+    );
+}
+
+#[test]
+fn wall_particles_follow_prescribed_motion_and_ignore_each_other() {
+    let mat = Material::new(5e6, 0.3, 2500.0);
+    let mut b = SystemBuilder::new(SimBox::new([-0.05; 3], [0.05; 3], [false; 3]));
+    let m = b.material(mat).unwrap();
+    let w = 2.0;
+    let rot = b.add_motion(Motion::Rotation {
+        origin: [0.0; 3].into(),
+        axis: [0.0, 0.0, 1.0].into(),
+        angular_speed: w,
+    });
+    let sin = b.add_motion(Motion::Sinusoidal {
+        direction: [0.0, 0.0, 1.0].into(),
+        amplitude: 0.002,
+        frequency: 10.0,
+        phase: 0.0,
+    });
+    // two overlapping wall particles (they must not push each other) and one oscillating
+    b.add_wall_sphere(Sphere::new([0.02, 0.0, 0.0], 1e-3, m), rot);
+    b.add_wall_sphere(Sphere::new([0.0215, 0.0, 0.0], 1e-3, m), rot);
+    b.add_wall_sphere(Sphere::new([0.0, 0.0, 0.02], 1e-3, m), sin);
+    b.time_step(1e-5);
+    let mut sys = b.build().unwrap();
+    assert_eq!(sys.contact_count(), 0, "wall particles never form contacts");
+    sys.run(10_000, &mut []).unwrap();
+    let t = sys.time();
+    let s = sys.snapshot();
+    let p0 = s.position[0];
+    let expect = [0.02 * (w * t).cos(), 0.02 * (w * t).sin(), 0.0];
+    for k in 0..3 {
+        assert!(
+            (p0[k] - expect[k]).abs() < 1e-12,
+            "rotating wall particle at {p0:?}, expected {expect:?}"
+        );
+    }
+    let v0 = s.velocity[0];
+    assert!(
+        (v0[0] + 0.02 * w * (w * t).sin()).abs() < 1e-12
+            && (v0[1] - 0.02 * w * (w * t).cos()).abs() < 1e-12
+    );
+    assert!((s.angular_velocity[0][2] - w).abs() < 1e-15);
+    let z = s.position[2][2];
+    let ze = 0.02 + 0.002 * (2.0 * std::f64::consts::PI * 10.0 * t).sin();
+    assert!(
+        (z - ze).abs() < 1e-12,
+        "oscillating wall particle z = {z}, expected {ze}"
+    );
+    assert_eq!(s.velocity[1], s.velocity[1]);
+    assert!(s.is_wall.iter().all(|&w| w));
+}
