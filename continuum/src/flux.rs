@@ -29,11 +29,12 @@ pub(crate) fn bernoulli_sym(p: f64) -> (f64, f64) {
         (b, db)
     } else {
         // e = exp(-|P|), m = 1 - e: coth(|P|/2) = (1 + e)/m, 1/sinh^2(|P|/2) = 4 e / m^2.
+        // For |P| >= 1e-2 the subtraction 1 - e loses at most two digits.
         let e = (-a).exp();
-        let m = -(-a).exp_m1();
-        let cth = (1.0 + e) / m;
+        let inv_m = 1.0 / (1.0 - e);
+        let cth = (1.0 + e) * inv_m;
         let b = 0.5 * a * cth;
-        let db = 0.5 * (cth - 2.0 * a * e / (m * m));
+        let db = 0.5 * (cth - 2.0 * a * e * inv_m * inv_m);
         (b, db.copysign(p))
     }
 }

@@ -30,6 +30,76 @@ const DIAG: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
 /// `C = (3 gamma^2 - 4 gamma + 2) / (12 (2 - gamma))`, about 0.0404 (Hosea & Shampine 1996).
 const ERR_CONST: f64 = (3.0 * GAMMA * GAMMA - 4.0 * GAMMA + 2.0) / (12.0 * (2.0 - GAMMA));
 
+/// The implicit time-integration scheme of the 1D solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeScheme {
+    /// ESDIRK4(3)6L[2]SA (Kennedy & Carpenter 2003): six stages (five implicit, all with the
+    /// same diagonal `1/4`, so one Newton matrix per step), order 4, L-stable, stiffly
+    /// accurate, embedded order-3 error estimate.
+    #[default]
+    Esdirk4,
+    /// TR-BDF2 (Bank et al. 1985; Hosea & Shampine 1996): two implicit stages with one
+    /// Newton matrix, order 2, L-stable, embedded error estimate.
+    Trbdf2,
+}
+
+/// ESDIRK4(3)6L[2]SA of Kennedy & Carpenter (2003), Appl. Numer. Math. 44: diagonal, nodes,
+/// lower-triangular coefficients (row `i` has `i` entries), and the embedded weights. The
+/// weights of the method are the last row (stiffly accurate).
+pub(crate) mod esdirk4 {
+    /// Diagonal coefficient.
+    pub const GAMMA: f64 = 0.25;
+    /// Nodes (`c_i = sum_j a_ij`, checked by the order-condition test).
+    #[cfg(test)]
+    pub const C: [f64; 6] = [0.0, 0.5, 83.0 / 250.0, 31.0 / 50.0, 17.0 / 20.0, 1.0];
+    /// Explicit part of the stage coefficients (`a_ij`, `j < i`).
+    pub const A: [[f64; 5]; 6] = [
+        [0.0; 5],
+        [0.25, 0.0, 0.0, 0.0, 0.0],
+        [8611.0 / 62500.0, -1743.0 / 31250.0, 0.0, 0.0, 0.0],
+        [
+            5012029.0 / 34652500.0,
+            -654441.0 / 2922500.0,
+            174375.0 / 388108.0,
+            0.0,
+            0.0,
+        ],
+        [
+            15267082809.0 / 155376265600.0,
+            -71443401.0 / 120774400.0,
+            730878875.0 / 902184768.0,
+            2285395.0 / 8070912.0,
+            0.0,
+        ],
+        [
+            82889.0 / 524892.0,
+            0.0,
+            15625.0 / 83664.0,
+            69875.0 / 102672.0,
+            -2260.0 / 8211.0,
+        ],
+    ];
+    /// Weights of the order-4 solution (the last row of the tableau).
+    pub const B: [f64; 6] = [
+        82889.0 / 524892.0,
+        0.0,
+        15625.0 / 83664.0,
+        69875.0 / 102672.0,
+        -2260.0 / 8211.0,
+        0.25,
+    ];
+    /// Weights of the embedded order-3 solution.
+    pub const BHAT: [f64; 6] = [
+        4586570599.0 / 29645900160.0,
+        0.0,
+        178811875.0 / 945068544.0,
+        814220225.0 / 1159782912.0,
+        -3700637.0 / 11593932.0,
+        61727.0 / 225920.0,
+    ];
+}
+
 /// One solve's inputs besides the model and its parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
@@ -85,6 +155,8 @@ pub struct SolverOptions {
     pub newton_tol: f64,
     /// Face-flux scheme.
     pub scheme: FluxScheme,
+    /// Time-integration scheme.
+    pub time_scheme: TimeScheme,
     /// Richardson extrapolation in the cell size: solve on `cells_per_bin` and on twice as
     /// many cells and combine the bin averages as `(4 c_fine - c_coarse) / 3`, which removes
     /// the `O(h^2)` error term of the finite-volume scheme (fourth order observed, see
@@ -105,6 +177,7 @@ impl Default for SolverOptions {
             max_newton_iterations: 10,
             newton_tol: 0.03,
             scheme: FluxScheme::ExponentialFitting,
+            time_scheme: TimeScheme::Esdirk4,
             extrapolate: true,
         }
     }
@@ -544,7 +617,7 @@ impl Stepper {
 }
 
 /// State of a TR-BDF2 integration.
-pub(crate) struct Trbdf2 {
+pub(crate) struct Integrator {
     pub st: Stepper,
     /// Current time (s).
     pub t: f64,
@@ -558,6 +631,9 @@ pub(crate) struct Trbdf2 {
     fnew: Vec<f64>,
     r: Vec<f64>,
     est: Vec<f64>,
+    /// Stage derivatives of the ESDIRK scheme.
+    kst: Vec<Vec<f64>>,
+    scheme: TimeScheme,
     /// Next step size to try (s).
     h: f64,
     fixed: Option<f64>,
@@ -574,15 +650,15 @@ enum StepResult {
     Rejected { factor: f64 },
 }
 
-impl Trbdf2 {
-    pub fn new(st: Stepper, c0: Vec<f64>, opts: &SolverOptions) -> Result<Trbdf2, SolveError> {
+impl Integrator {
+    pub fn new(st: Stepper, c0: Vec<f64>, opts: &SolverOptions) -> Result<Integrator, SolveError> {
         let n = c0.len();
         let (min_c, max_c) = c0
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
                 (a.min(v), b.max(v))
             });
-        let mut s = Trbdf2 {
+        let mut s = Integrator {
             st,
             t: 0.0,
             c: c0,
@@ -593,6 +669,11 @@ impl Trbdf2 {
             fnew: vec![0.0; n],
             r: vec![0.0; n],
             est: vec![0.0; n],
+            kst: match opts.time_scheme {
+                TimeScheme::Esdirk4 => vec![vec![0.0; n]; 6],
+                TimeScheme::Trbdf2 => Vec::new(),
+            },
+            scheme: opts.time_scheme,
             h: 0.0,
             fixed: opts.fixed_step,
             max_step: opts.max_step,
@@ -613,7 +694,16 @@ impl Trbdf2 {
         Ok(s)
     }
 
-    /// Hairer-Norsett-Wanner's starting-step heuristic for an order-2 method.
+    /// Order of the step-size controller's error estimate plus one, minus one: the exponent
+    /// of the local error is `order + 1`.
+    fn order(&self) -> f64 {
+        match self.scheme {
+            TimeScheme::Esdirk4 => 3.0,
+            TimeScheme::Trbdf2 => 2.0,
+        }
+    }
+
+    /// Hairer-Norsett-Wanner's starting-step heuristic.
     fn initial_step(&mut self) -> Result<f64, SolveError> {
         let n = self.c.len();
         self.st.set_weights(&self.c, &self.c);
@@ -637,13 +727,82 @@ impl Trbdf2 {
         let h1 = if dm <= 1e-15 {
             (h0 * 1e-3).max(1e-6)
         } else {
-            (0.01 / dm).powf(1.0 / 3.0)
+            (0.01 / dm).powf(1.0 / (self.order() + 1.0))
         };
         Ok((100.0 * h0).min(h1).min(self.max_step))
     }
 
-    /// One TR-BDF2 step of size `h` from the current state (the state is not changed).
+    /// One step of size `h` from the current state into `cn`/`fnew` (the state is unchanged).
     fn attempt(&mut self, h: f64) -> Result<StepResult, SolveError> {
+        match self.scheme {
+            TimeScheme::Esdirk4 => self.attempt_esdirk(h),
+            TimeScheme::Trbdf2 => self.attempt_trbdf2(h),
+        }
+    }
+
+    /// One ESDIRK4(3)6L[2]SA step.
+    fn attempt_esdirk(&mut self, h: f64) -> Result<StepResult, SolveError> {
+        use esdirk4::{A, B, BHAT, GAMMA as G};
+        let n = self.c.len();
+        let theta = G * h;
+        let t = self.t;
+        self.st.set_weights(&self.c, &self.c);
+        let tol = self.st.newton_tol;
+        self.kst[0].copy_from_slice(&self.f);
+        let inv_theta = 1.0 / theta;
+        for (i, arow) in A.iter().enumerate().skip(1) {
+            for m in 0..n {
+                let mut acc = 0.0;
+                for (j, a) in arow.iter().enumerate().take(i) {
+                    acc += a * self.kst[j][m];
+                }
+                self.r[m] = self.c[m] + h * acc;
+                // Guess: the stage derivative equals the previous one.
+                self.cn[m] = self.r[m] + theta * self.kst[i - 1][m];
+            }
+            let (cn, r) = (&mut self.cn, &self.r);
+            match self
+                .st
+                .newton(cn, r, theta, tol)
+                .map_err(|e| flux_error(e, t))?
+            {
+                Newton::Converged => {}
+                Newton::Failed => return Ok(StepResult::Rejected { factor: 0.25 }),
+            }
+            for m in 0..n {
+                self.kst[i][m] = (self.cn[m] - self.r[m]) * inv_theta;
+            }
+        }
+        // Stiffly accurate: the last stage is the solution.
+        for m in 0..n {
+            if !self.cn[m].is_finite() {
+                let y = (m as f64 + 0.5) * self.st.disc.h;
+                return Err(SolveError::NonFinite { t: t + h, y });
+            }
+            self.fnew[m] = self.kst[5][m];
+        }
+        if self.fixed.is_some() {
+            return Ok(StepResult::Accepted { err: 0.0 });
+        }
+        for m in 0..n {
+            let mut e = 0.0;
+            for j in 0..6 {
+                e += (B[j] - BHAT[j]) * self.kst[j][m];
+            }
+            self.est[m] = h * e;
+        }
+        self.st.set_weights(&self.c, &self.cn);
+        let err = wrms(&self.est, &self.st.wt);
+        if err <= 1.0 {
+            Ok(StepResult::Accepted { err })
+        } else {
+            let factor = (0.9 * err.powf(-0.25)).clamp(0.1, 0.9);
+            Ok(StepResult::Rejected { factor })
+        }
+    }
+
+    /// One TR-BDF2 step.
+    fn attempt_trbdf2(&mut self, h: f64) -> Result<StepResult, SolveError> {
         let n = self.c.len();
         let theta = DIAG * h;
         let t = self.t;
@@ -754,7 +913,7 @@ impl Trbdf2 {
                     }
                     if self.fixed.is_none() {
                         let grow = if err > 0.0 {
-                            (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0)
+                            (0.9 * err.powf(-1.0 / (self.order() + 1.0))).clamp(0.2, 5.0)
                         } else {
                             5.0
                         };
@@ -827,7 +986,7 @@ pub fn solve_cells(
     let h = disc.h;
     let c0 = cells_from_bins(&problem.c_initial, opts.cells_per_bin);
     let st = Stepper::new(disc, opts);
-    let mut ig = Trbdf2::new(st, c0, opts)?;
+    let mut ig = Integrator::new(st, c0, opts)?;
     let mut out = Vec::with_capacity(times.len());
     for &t in times {
         ig.advance_to(t)?;
@@ -966,4 +1125,61 @@ pub fn solve_steady(
         steps,
         newton_iterations: st.newton_iterations,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::esdirk4::{A, B, BHAT, C, GAMMA};
+
+    /// Full tableau entry `a_ij` including the diagonal.
+    fn a(i: usize, j: usize) -> f64 {
+        if i == j && i > 0 {
+            GAMMA
+        } else if j < i {
+            A[i][j]
+        } else {
+            0.0
+        }
+    }
+
+    /// The order conditions of Runge-Kutta methods up to order 4 for `B` (and up to order 3
+    /// for the embedded `BHAT`): a typo in the tableau fails here.
+    #[test]
+    fn esdirk_tableau_satisfies_the_order_conditions() {
+        let s = 6;
+        for (i, &ci) in C.iter().enumerate() {
+            let row: f64 = (0..s).map(|j| a(i, j)).sum();
+            assert!((row - ci).abs() < 1e-14, "row sum {i}");
+        }
+        let ac = |i: usize| (0..s).map(|j| a(i, j) * C[j]).sum::<f64>();
+        let acc = |i: usize| (0..s).map(|j| a(i, j) * C[j] * C[j]).sum::<f64>();
+        let aac = |i: usize| (0..s).map(|j| a(i, j) * ac(j)).sum::<f64>();
+        for (w, order) in [(&B, 4), (&BHAT, 3)] {
+            let sum = |f: &dyn Fn(usize) -> f64| (0..s).map(|i| w[i] * f(i)).sum::<f64>();
+            let mut conds = vec![
+                (sum(&|_| 1.0), 1.0),
+                (sum(&|i| C[i]), 0.5),
+                (sum(&|i| C[i] * C[i]), 1.0 / 3.0),
+                (sum(&ac), 1.0 / 6.0),
+            ];
+            if order >= 4 {
+                conds.extend([
+                    (sum(&|i| C[i].powi(3)), 0.25),
+                    (sum(&|i| C[i] * ac(i)), 0.125),
+                    (sum(&acc), 1.0 / 12.0),
+                    (sum(&aac), 1.0 / 24.0),
+                ]);
+            }
+            for (k, (got, want)) in conds.iter().enumerate() {
+                assert!(
+                    (got - want).abs() < 1e-13,
+                    "order {order} condition {k}: {got} vs {want}"
+                );
+            }
+        }
+        // Stiffly accurate: the weights are the last row.
+        for (j, &bj) in B.iter().enumerate() {
+            assert!((bj - a(5, j)).abs() < 1e-15);
+        }
+    }
 }
