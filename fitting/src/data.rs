@@ -90,7 +90,7 @@ pub struct Dataset {
 #[non_exhaustive]
 pub enum DataError {
     /// A file could not be read.
-    #[error("reading {path}: {source}")]
+    #[error("reading {path}")]
     Read {
         /// The file.
         path: PathBuf,
@@ -98,7 +98,7 @@ pub enum DataError {
         source: std::io::Error,
     },
     /// A file could not be written.
-    #[error("writing {path}: {source}")]
+    #[error("writing {path}")]
     Write {
         /// The file.
         path: PathBuf,

@@ -482,7 +482,7 @@ fn summarise(
     }
     if base.leaves_unit_interval {
         s.push_str(&format!(
-            "; the fitted profile leaves [0, 1] (c from {:.3} to {:.3})",
+            "; the profile of `{model}` leaves [0, 1] (c from {:.3} to {:.3})",
             base.min_c, base.max_c
         ));
     }

@@ -26,3 +26,4 @@ pub mod diagnose;
 pub use diagnose::{
     AutoDiagnosis, DiagnoseOptions, Diagnosis, Library, Verdict, diagnose, diagnose_auto,
 };
+pub mod plot;

@@ -1,21 +1,175 @@
 //! `segflow diagnose`: where the model fails and which effect is missing.
+//!
+//! `segflow diagnose DATASET [--effects ...] [--auto] [--json] [--plots DIR]`. The JSON
+//! document has the keys `base`, `candidates` (best first, each with `effect`, `delta_aic`,
+//! `p_value`, `chi2_red`, `params`), `indistinguishable`, `regions`, `verdict`, `suggested`,
+//! and with `--auto` also `steps` (`effects`, `chi2_red`, `rmse`) and `final`; see
+//! [`fitting::Diagnosis::to_json`] and [`fitting::AutoDiagnosis::to_json`].
 
-use super::NotBuilt;
+use super::fit::{fit_report, load_dataset, model_of};
+use super::output::{print_json, table};
+use anyhow::Context;
 use clap::Args;
+use fitting::{Dataset, DiagnoseOptions, Diagnosis};
+use std::path::PathBuf;
 
 /// Arguments of `segflow diagnose`.
 #[derive(Debug, Args)]
 pub struct DiagnoseArgs {
-    /// Arguments (this subcommand is not built yet).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    /// The dataset: a folder with `dataset.toml` and the profile CSV, or the toml itself.
+    pub dataset: PathBuf,
+    /// The model to start from, comma-separated effects (`linear` is the base model).
+    #[arg(long, value_delimiter = ',', default_value = "linear")]
+    pub effects: Vec<String>,
+    /// Add the best accepted effect and diagnose again until the verdict is `adequate` or
+    /// `unexplained`, showing the error history.
+    #[arg(long)]
+    pub auto: bool,
+    /// Print one JSON document instead of tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Write pictures (profiles.svg, residuals.svg, and history.svg with --auto) into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub plots: Option<PathBuf>,
 }
 
 /// Runs `segflow diagnose`.
-pub fn run(_args: DiagnoseArgs) -> anyhow::Result<()> {
-    Err(NotBuilt {
-        what: "diagnose",
-        detail: "needs the fitting crate",
+pub fn run(args: DiagnoseArgs) -> anyhow::Result<()> {
+    let ds = load_dataset(&args.dataset)?;
+    let opts = DiagnoseOptions::default();
+    let model = model_of(&args.effects, &opts.library)?;
+    let ctx = || format!("diagnosing dataset {}", args.dataset.display());
+    let profiles = ds.profiles().with_context(ctx)?;
+    if args.auto {
+        let auto = fitting::diagnose_auto(&ds, &model, &opts).with_context(ctx)?;
+        if let Some(dir) = &args.plots {
+            fitting::plot::write_plots(dir, &profiles, ds.height, auto.last(), Some(&auto))
+                .with_context(|| format!("writing pictures into {}", dir.display()))?;
+        }
+        if args.json {
+            return print_json(&auto.to_json());
+        }
+        for (i, d) in auto.history.iter().enumerate() {
+            println!("=== step {i}: model `{}`", d.base.effects.join(" + "));
+            print!("{}", diagnosis_report(&ds, d));
+            println!();
+        }
+        println!("error history");
+        let mut rows = vec![vec![
+            "step".to_string(),
+            "model".into(),
+            "chi2_red".into(),
+            "RMSE".into(),
+            "AIC".into(),
+        ]];
+        for (i, s) in auto.steps.iter().enumerate() {
+            rows.push(vec![
+                i.to_string(),
+                s.effects.join(" + "),
+                format!("{:.4}", s.chi2_red),
+                format!("{:.5}", s.rmse),
+                format!("{:.1}", s.aic),
+            ]);
+        }
+        print!("{}", table(&rows));
+        println!("\nfinal verdict: {}", auto.last().summary);
+        return Ok(());
     }
-    .into())
+    let d = fitting::diagnose(&ds, &model, &opts).with_context(ctx)?;
+    if let Some(dir) = &args.plots {
+        fitting::plot::write_plots(dir, &profiles, ds.height, &d, None)
+            .with_context(|| format!("writing pictures into {}", dir.display()))?;
+    }
+    if args.json {
+        return print_json(&d.to_json());
+    }
+    print!("{}", diagnosis_report(&ds, &d));
+    Ok(())
+}
+
+/// The readable report of one diagnosis.
+fn diagnosis_report(ds: &Dataset, d: &Diagnosis) -> String {
+    let mut out = fit_report(ds, &d.base);
+    let r = &d.residuals;
+    out.push_str("\nwhere it fails (residuals in units of c_err, data - model)\n");
+    if r.regions.is_empty() {
+        out.push_str("  no systematic region\n");
+    }
+    for reg in &r.regions {
+        out.push_str(&format!("  - {}\n", reg.text));
+    }
+    out.push_str(&format!(
+        "  runs test along y: {} runs, {:.1} expected, z = {:+.2}, p = {:.2e} (lag-1 autocorrelation {:+.2})\n",
+        r.runs_y.runs, r.runs_y.expected, r.runs_y.z, r.runs_y.p_value, r.runs_y.lag1_autocorrelation
+    ));
+    out.push_str(&format!(
+        "  runs test along t: {} runs, {:.1} expected, z = {:+.2}, p = {:.2e} (lag-1 autocorrelation {:+.2})\n",
+        r.runs_t.runs, r.runs_t.expected, r.runs_t.z, r.runs_t.p_value, r.runs_t.lag1_autocorrelation
+    ));
+    let corr: Vec<String> = r
+        .correlations
+        .iter()
+        .map(|c| match (c.r, c.p_value) {
+            (Some(v), Some(p)) => format!("{} {v:+.2} (p {p:.1e})", c.with),
+            _ => format!("{} - (constant)", c.with),
+        })
+        .collect();
+    out.push_str(&format!("  correlation with {}\n", corr.join(", ")));
+    out.push_str(&format!(
+        "  prediction {} [0, 1] (c from {:.4} to {:.4})\n",
+        if d.base.leaves_unit_interval {
+            "leaves"
+        } else {
+            "stays in"
+        },
+        d.base.min_c,
+        d.base.max_c
+    ));
+    out.push_str("\ncandidate effects (best first; accepted: delta AIC <= -10 and p < 0.001 where defined)\n");
+    let mut rows = vec![vec![
+        "effect".to_string(),
+        "delta AIC".into(),
+        "LR p".into(),
+        "chi2_red".into(),
+        "RMSE".into(),
+        "accepted".into(),
+        "estimates".into(),
+    ]];
+    for c in &d.candidates {
+        let est: Vec<String> = c
+            .fit
+            .params
+            .iter()
+            .map(|p| format!("{} = {:.4}", p.name, p.value))
+            .collect();
+        rows.push(vec![
+            c.effect.clone(),
+            format!("{:.1}", c.delta_aic),
+            c.p_value
+                .map(|p| format!("{p:.2e}"))
+                .unwrap_or_else(|| "-".into()),
+            format!("{:.4}", c.fit.chi2_red),
+            format!("{:.5}", c.fit.rmse),
+            if c.accepted { "yes" } else { "no" }.into(),
+            est.join(", "),
+        ]);
+    }
+    out.push_str(&table(&rows));
+    for c in &d.candidates {
+        out.push_str(&format!("  {}: {}\n", c.effect, c.explanation));
+    }
+    for (name, why) in &d.skipped {
+        out.push_str(&format!("  (not tried: {name}: {why})\n"));
+    }
+    if !d.indistinguishable.is_empty() {
+        out.push_str(&format!(
+            "\nindistinguishable (within 2 AIC of the best): {}\n",
+            d.indistinguishable.join(", ")
+        ));
+        for s in &d.distinguish {
+            out.push_str(&format!("  - {s}\n"));
+        }
+    }
+    out.push_str(&format!("\nverdict: {}\n", d.summary));
+    out
 }

@@ -1,21 +1,183 @@
 //! `segflow fit`: fit the continuum model to a dataset.
+//!
+//! `segflow fit DATASET [--effects linear,asymmetric,...] [--json]`. DATASET is the folder or
+//! its `dataset.toml`. The JSON document has the keys `effects`, `params` (each with `value`,
+//! `std_err`, `ci95`), `chi2`, `chi2_red`, `rmse`, `aic`, `bic` and `predictions` (`t_S`,
+//! `f_crit`, `L_crit`), see [`fitting::Fit::to_json`].
 
-use super::NotBuilt;
+use super::UsageError;
+use super::output::{print_json, table};
+use anyhow::Context;
 use clap::Args;
+use fitting::{Dataset, Fit, FitOptions, Library};
+use std::path::{Path, PathBuf};
 
 /// Arguments of `segflow fit`.
 #[derive(Debug, Args)]
 pub struct FitArgs {
-    /// Arguments (this subcommand is not built yet).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    /// The dataset: a folder with `dataset.toml` and the profile CSV, or the toml itself.
+    pub dataset: PathBuf,
+    /// The model's effects, comma-separated: `linear` (the base model) or any of asymmetric,
+    /// saturation, local_shear_diffusion, local_shear_segregation, mixture_diffusion,
+    /// diffusion_scale, thermal_diffusion.
+    #[arg(long, value_delimiter = ',', default_value = "linear")]
+    pub effects: Vec<String>,
+    /// Print one JSON document instead of tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Loads a dataset with the file named in the error.
+pub(crate) fn load_dataset(path: &Path) -> anyhow::Result<Dataset> {
+    Dataset::load(path).with_context(|| format!("loading dataset {}", path.display()))
+}
+
+/// The model of `--effects`; an unknown name is a usage error naming the valid ones.
+pub(crate) fn model_of(effects: &[String], library: &Library) -> anyhow::Result<continuum::Model> {
+    let names: Vec<String> = effects
+        .iter()
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect();
+    library
+        .model(&names)
+        .map_err(|e| UsageError(format!("--effects: {e}")).into())
 }
 
 /// Runs `segflow fit`.
-pub fn run(_args: FitArgs) -> anyhow::Result<()> {
-    Err(NotBuilt {
-        what: "fit",
-        detail: "needs the fitting crate",
+pub fn run(args: FitArgs) -> anyhow::Result<()> {
+    let ds = load_dataset(&args.dataset)?;
+    let model = model_of(&args.effects, &Library::standard())?;
+    let fit = fitting::fit_model(&ds, &model, &FitOptions::default())
+        .with_context(|| format!("fitting dataset {}", args.dataset.display()))?;
+    if args.json {
+        return print_json(&fit.to_json());
     }
-    .into())
+    print!("{}", fit_report(&ds, &fit));
+    Ok(())
+}
+
+fn num(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if x.abs() >= 1e4 || x.abs() < 1e-3 {
+        format!("{x:.4e}")
+    } else {
+        format!("{x:.5}")
+    }
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map(num).unwrap_or_else(|| "-".into())
+}
+
+fn interval(ci: Option<[f64; 2]>) -> String {
+    ci.map(|[a, b]| format!("[{}, {}]", num(a), num(b)))
+        .unwrap_or_else(|| "-".into())
+}
+
+/// The readable report of a fit: estimates, goodness of fit, predictions, correlations.
+pub(crate) fn fit_report(ds: &Dataset, fit: &Fit) -> String {
+    let mut out = String::new();
+    out.push_str(&format!(
+        "dataset {}: {} fitted values, model `{}` ({} parameters)\n\n",
+        ds.name,
+        fit.n_points,
+        fit.effects.join(" + "),
+        fit.n_params
+    ));
+    let mut rows = vec![vec![
+        "parameter".to_string(),
+        "value".into(),
+        "std_err".into(),
+        "95% interval".into(),
+        "note".into(),
+    ]];
+    for p in &fit.params {
+        let note = match (p.at_bound, p.undetermined) {
+            (Some(b), _) => format!(
+                "at its {} bound: no interval",
+                format!("{b:?}").to_lowercase()
+            ),
+            (None, true) => "not determined by the data".into(),
+            _ if p.log_scale => "log scale".into(),
+            _ => String::new(),
+        };
+        rows.push(vec![
+            p.name.clone(),
+            num(p.value),
+            opt(p.std_err),
+            interval(p.ci95),
+            note,
+        ]);
+    }
+    out.push_str(&table(&rows));
+    out.push_str(&format!(
+        "\nchi2 {}  chi2_red {}  (p = {:.3e})  RMSE {}  AIC {}  BIC {}\n",
+        num(fit.chi2),
+        num(fit.chi2_red),
+        fit.chi2_p_value,
+        num(fit.rmse),
+        num(fit.aic),
+        num(fit.bic)
+    ));
+    if fit.cov_scale > 1.0 {
+        out.push_str(&format!(
+            "standard errors scaled by sqrt(chi2_red) = {:.3} (the model misfits)\n",
+            fit.cov_scale.sqrt()
+        ));
+    }
+    if fit.leaves_unit_interval {
+        out.push_str(&format!(
+            "the fitted profile leaves [0, 1]: c from {:.4} to {:.4}\n",
+            fit.min_c, fit.max_c
+        ));
+    }
+    let pr = &fit.predictions;
+    let mut rows = vec![vec![
+        "prediction".to_string(),
+        "value".into(),
+        "std_err".into(),
+        "95% interval".into(),
+    ]];
+    for (name, p) in [
+        ("t_S [s]", &pr.t_S),
+        ("f_crit [1/s]", &pr.f_crit),
+        (
+            if pr.l_crit_from == "vx" {
+                "L_crit [m] (from vx)"
+            } else {
+                "L_crit [m] (from H)"
+            },
+            &pr.L_crit,
+        ),
+    ] {
+        rows.push(vec![
+            name.to_string(),
+            opt(p.value),
+            opt(p.std_err),
+            interval(p.ci95),
+        ]);
+    }
+    out.push('\n');
+    out.push_str(&table(&rows));
+    if fit.params.len() > 1 {
+        out.push_str("\ncorrelation of the estimates\n");
+        let mut rows = vec![
+            std::iter::once(String::new())
+                .chain(fit.params.iter().map(|p| p.name.clone()))
+                .collect::<Vec<_>>(),
+        ];
+        for (i, p) in fit.params.iter().enumerate() {
+            let mut row = vec![p.name.clone()];
+            row.extend(
+                fit.correlation[i]
+                    .iter()
+                    .map(|c| c.map(|v| format!("{v:+.3}")).unwrap_or_else(|| "-".into())),
+            );
+            rows.push(row);
+        }
+        out.push_str(&table(&rows));
+    }
+    out
 }
