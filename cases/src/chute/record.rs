@@ -1,0 +1,401 @@
+//! Recording during the run: coarse-grained depth profiles (the dataset), the mixing indices
+//! IS, RSD and 1 - M_L against time (Figs. 44-46 of the source) and the shear rate against
+//! time (Fig. 42).
+//!
+//! Profiles. Every `output.sample_interval` the snapshot is coarse-grained by exact binning
+//! ([`dem::fields::profile`]) into `output.bins` equal bins on `[z_0, z_0 + H]`, where `z_0` is
+//! the top of the rough base and `H` the depth of the settled bed (the height at which the
+//! solid fraction of the settled bed falls to half its bulk value). The samples of each
+//! `output.profile_interval` are averaged ([`dem::fields::average`], block errors) into one
+//! dataset time, labelled with the mean sample time. The error of `c` is
+//! `c_err = max(block error, sqrt(c (1 - c) / (n_b m)), 1e-3)`: the block standard error of
+//! the window mean, bounded below by the counting noise of `n_b` spheres per bin over `m`
+//! independent samples. The initial profile (`t = 0`, one snapshot) carries the counting error
+//! of one sample; its `gamma_dot`, `T` (and `vx`) are those of the first window, since the bed
+//! is at rest at `t = 0` and the initial row only gives the model its initial condition.
+//!
+//! Indices (per sample, on the bins' tracer fraction `C_i`, `C = c` for the small tracer,
+//! `1 - c` for the large one, `<C>` the bed's tracer volume fraction): `IS` (eq. 2.18),
+//! `RSD = IS / <C>` (eq. 2.21) and `1 - M_L` (eq. 2.19) with the binary references for the
+//! mean number of spheres per bin.
+
+use super::case::{ChuteCase, Tracer};
+use dem::fields::{self, Axis, Profile, ProfileSpec, Snapshot};
+use serde::{Deserialize, Serialize};
+
+/// One sample of the time series.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// Time since the start of the flow [s].
+    pub t: f64,
+    /// Intensity of segregation of the tracer.
+    pub is: f64,
+    /// Relative standard deviation of the tracer.
+    pub rsd: f64,
+    /// `1 - M_L` (derived Lacey index).
+    pub one_minus_lacey: f64,
+    /// Depth-averaged shear rate `gbar = mean_b d vx / dy` [1/s].
+    pub gamma_dot: f64,
+    /// Mass-weighted mean streamwise velocity of the bed [m/s].
+    pub u_mean: f64,
+    /// Streamwise velocity in the top bin [m/s].
+    pub u_surface: f64,
+    /// Flowing solid volume inside the profile range divided by the whole flowing volume.
+    pub volume_in_range: f64,
+}
+
+/// What is known about the bed and the coarse-graining.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Binning {
+    /// Top of the base, `y = 0` [m].
+    pub z0: f64,
+    /// Depth of the bed `H` [m].
+    pub height: f64,
+    /// Number of bins.
+    pub bins: usize,
+    /// Small species.
+    pub small: Vec<u32>,
+    /// Density per species (flowing species, then the base) [kg/m^3].
+    pub density: Vec<f64>,
+    /// Tracer volume fraction of the bed `<C>`.
+    pub tracer_mean: f64,
+    /// Whether the tracer is the small group.
+    pub tracer_small: bool,
+    /// Mean number of flowing spheres per bin.
+    pub spheres_per_bin: f64,
+    /// Total flowing solid volume [m^3].
+    pub solid_volume: f64,
+}
+
+/// Why recording failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecordError {
+    /// Coarse-graining failed.
+    #[error("coarse-graining: {0}")]
+    Fields(#[from] fields::FieldsError),
+    /// A bin holds no flowing sphere.
+    #[error(
+        "bin {bin} (y = {y:.4} m) holds no flowing sphere at t = {t:.3} s (allowed: fewer `output.bins`)"
+    )]
+    EmptyBin {
+        /// Bin index.
+        bin: usize,
+        /// Bin centre above the base [m].
+        y: f64,
+        /// Time [s].
+        t: f64,
+    },
+}
+
+impl Binning {
+    /// Sets up the binning from the settled bed at `t = 0`.
+    pub fn from_settled(
+        case: &ChuteCase,
+        snap: &Snapshot,
+        z0: f64,
+    ) -> Result<Binning, RecordError> {
+        let d_min = case
+            .species
+            .iter()
+            .map(|s| s.diameter)
+            .fold(f64::INFINITY, f64::min);
+        let d_max = case.species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+        let top = snap
+            .position
+            .iter()
+            .zip(&snap.is_wall)
+            .filter(|(_, w)| !**w)
+            .map(|(p, _)| p[2])
+            .fold(z0, f64::max)
+            + d_max;
+        let h = 0.25 * d_min;
+        let nb = ((top - z0) / h).ceil().max(2.0) as usize;
+        let mut spec = ProfileSpec::new(Axis::Z, z0, z0 + nb as f64 * h, nb);
+        spec.flow_axis = Axis::X;
+        let p = fields::profile(snap, &spec)?;
+        let phi = p.flow_fraction();
+        // bulk: bins from 2 d_max above the base up to 70 % of the flowing volume
+        let total: f64 = phi.iter().sum();
+        let mut cum = 0.0;
+        let (mut s, mut n) = (0.0, 0usize);
+        for (b, &f) in phi.iter().enumerate() {
+            cum += f;
+            let zc = p.centres[b];
+            if zc > z0 + 2.0 * d_max && cum <= 0.7 * total {
+                s += f;
+                n += 1;
+            }
+        }
+        let bulk = if n > 0 {
+            s / n as f64
+        } else {
+            phi.iter().cloned().fold(0.0, f64::max)
+        };
+        let surface = phi
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| **f >= 0.5 * bulk)
+            .map(|(b, _)| p.centres[b])
+            .fold(z0, f64::max);
+        let height = surface - z0;
+        let small = case.small_species();
+        let mut density: Vec<f64> = case
+            .species
+            .iter()
+            .map(|s| case.materials[s.material].density)
+            .collect();
+        density.push(case.materials[case.base_material].density);
+        let small_frac = case.small_volume_fraction();
+        let tracer_small = case.tracer == Tracer::Small;
+        Ok(Binning {
+            z0,
+            height,
+            bins: case.bins,
+            small,
+            density,
+            tracer_mean: if tracer_small {
+                small_frac
+            } else {
+                1.0 - small_frac
+            },
+            tracer_small,
+            spheres_per_bin: case.flowing_count() as f64 / case.bins as f64,
+            solid_volume: case.solid_volume(),
+        })
+    }
+
+    /// The profile specification on `[z0, z0 + H]`.
+    pub fn spec(&self) -> ProfileSpec {
+        let mut spec = ProfileSpec::new(Axis::Z, self.z0, self.z0 + self.height, self.bins);
+        spec.flow_axis = Axis::X;
+        spec.small_species = self.small.clone();
+        spec.density = self.density.clone();
+        spec
+    }
+
+    /// Coarse-grains one snapshot and computes its sample of the time series.
+    pub fn sample(&self, snap: &Snapshot) -> Result<(Profile, Sample), RecordError> {
+        let p = fields::profile(snap, &self.spec())?;
+        let c = p.concentration();
+        for (b, v) in c.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(RecordError::EmptyBin {
+                    bin: b,
+                    y: p.centres[b] - self.z0,
+                    t: snap.time,
+                });
+            }
+        }
+        let tracer: Vec<f64> = if self.tracer_small {
+            c.clone()
+        } else {
+            c.iter().map(|v| 1.0 - v).collect()
+        };
+        let is = fields::measures::intensity_of_segregation(&tracer, self.tracer_mean)?;
+        let rsd = fields::measures::relative_standard_deviation(&tracer, self.tracer_mean)?;
+        let reference = fields::measures::MixingReference::binary(
+            self.tracer_mean,
+            self.spheres_per_bin.max(1.0),
+        )?;
+        let oml = fields::measures::one_minus_lacey(is * is, &reference);
+        let g = p.shear_rate();
+        let gf: Vec<f64> = g.iter().cloned().filter(|v| v.is_finite()).collect();
+        let gamma_dot = gf.iter().sum::<f64>() / gf.len().max(1) as f64;
+        let (mut mv, mut m) = (0.0, 0.0);
+        for (b, v) in p.velocity.iter().enumerate() {
+            if v[0].is_finite() {
+                mv += p.mass[b] * v[0];
+                m += p.mass[b];
+            }
+        }
+        let in_range: f64 =
+            p.flow_fraction().iter().sum::<f64>() * p.area * p.bin_width / self.solid_volume;
+        let sample = Sample {
+            t: snap.time,
+            is,
+            rsd,
+            one_minus_lacey: oml,
+            gamma_dot,
+            u_mean: mv / m,
+            u_surface: p.velocity[p.bins() - 1][0],
+            volume_in_range: in_range,
+        };
+        Ok((p, sample))
+    }
+
+    /// Bin centres above the base [m].
+    pub fn y(&self) -> Vec<f64> {
+        let h = self.height / self.bins as f64;
+        (0..self.bins).map(|b| (b as f64 + 0.5) * h).collect()
+    }
+
+    /// Counting error of `c` in one bin of one snapshot.
+    fn counting_error(&self, c: f64) -> f64 {
+        (c * (1.0 - c)).max(0.0).sqrt() / self.spheres_per_bin.max(1.0).sqrt()
+    }
+}
+
+/// One dataset row as recorded (the `fitting::Row` fields).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RowRec {
+    /// Time [s].
+    pub t: f64,
+    /// Height above the base [m].
+    pub y: f64,
+    /// Small-species fraction.
+    pub c: f64,
+    /// Its error.
+    pub c_err: f64,
+    /// Shear rate [1/s].
+    pub gamma_dot: f64,
+    /// Granular temperature [m^2/s^2].
+    pub temperature: f64,
+    /// Streamwise velocity [m/s].
+    pub vx: f64,
+    /// Solid fraction.
+    pub phi: f64,
+}
+
+/// Turns the samples of one window into dataset rows.
+pub fn window_rows(binning: &Binning, profiles: &[Profile]) -> Result<Vec<RowRec>, RecordError> {
+    let blocks = fields::default_blocks(profiles.len()).clamp(1, profiles.len());
+    let a = fields::average(profiles, blocks)?;
+    let y = binning.y();
+    let m = profiles.len() as f64;
+    let mut rows = Vec::with_capacity(y.len());
+    for (b, &yb) in y.iter().enumerate() {
+        let c = a.concentration[b].mean;
+        if !c.is_finite() {
+            return Err(RecordError::EmptyBin {
+                bin: b,
+                y: yb,
+                t: a.time,
+            });
+        }
+        let block = a.concentration[b].err;
+        let count = binning.counting_error(c) / m.sqrt();
+        let c_err = [if block.is_finite() { block } else { 0.0 }, count, 1e-3]
+            .into_iter()
+            .fold(0.0, f64::max);
+        rows.push(RowRec {
+            t: a.time,
+            y: yb,
+            c,
+            c_err,
+            gamma_dot: a.shear_rate[b].mean.max(0.0),
+            temperature: a.temperature_total[b].mean,
+            vx: a.velocity[b][0].mean,
+            phi: a.flow_fraction[b].mean,
+        });
+    }
+    Ok(rows)
+}
+
+/// The rows of the initial profile (`t = 0`, one snapshot); flow columns are filled in from
+/// the first window by [`fill_initial_flow`].
+pub fn initial_rows(binning: &Binning, p: &Profile) -> Vec<RowRec> {
+    let c = p.concentration();
+    let phi = p.flow_fraction();
+    binning
+        .y()
+        .iter()
+        .enumerate()
+        .map(|(b, &y)| RowRec {
+            t: 0.0,
+            y,
+            c: c[b],
+            c_err: binning.counting_error(c[b]).max(1e-3),
+            gamma_dot: f64::NAN,
+            temperature: f64::NAN,
+            vx: f64::NAN,
+            phi: phi[b],
+        })
+        .collect()
+}
+
+/// Copies `gamma_dot`, `T` and `vx` of the first window into the initial rows.
+pub fn fill_initial_flow(rows: &mut [RowRec], bins: usize) {
+    if rows.len() < 2 * bins {
+        return;
+    }
+    for b in 0..bins {
+        if rows[b].t == 0.0 && rows[b].gamma_dot.is_nan() {
+            rows[b].gamma_dot = rows[bins + b].gamma_dot;
+            rows[b].temperature = rows[bins + b].temperature;
+            rows[b].vx = rows[bins + b].vx;
+        }
+    }
+}
+
+/// Builds the `fitting` dataset from the recorded rows. The `T` and `phi` columns are kept
+/// only when every value is in range (T > 0, 0 < phi <= 1).
+pub fn dataset(case: &ChuteCase, binning: &Binning, rows: &[RowRec]) -> fitting::Dataset {
+    let t_ok = rows
+        .iter()
+        .all(|r| r.temperature.is_finite() && r.temperature > 0.0);
+    let phi_ok = rows.iter().all(|r| r.phi > 0.0 && r.phi <= 1.0);
+    let vx_ok = rows.iter().all(|r| r.vx.is_finite());
+    let n0: Vec<&RowRec> = rows.iter().filter(|r| r.t == 0.0).collect();
+    let c_mean = n0.iter().map(|r| r.c).sum::<f64>() / n0.len().max(1) as f64;
+    let mut prov = toml::Table::new();
+    prov.insert("code".into(), "segflow-dem".into());
+    prov.insert("case".into(), case.name.clone().into());
+    prov.insert("seed".into(), toml::Value::Integer(case.seed as i64));
+    prov.insert("angle_deg".into(), case.angle_deg.into());
+    prov.insert("z0".into(), binning.z0.into());
+    fitting::Dataset {
+        name: case.name.clone(),
+        description: if case.description.is_empty() {
+            "Periodic chute DEM run".into()
+        } else {
+            case.description.clone()
+        },
+        d_small: case.d_small,
+        d_large: case.d_large,
+        c_mean,
+        height: binning.height,
+        rows: rows
+            .iter()
+            .map(|r| fitting::Row {
+                t: r.t,
+                y: r.y,
+                c: r.c,
+                c_err: r.c_err,
+                gamma_dot: if r.gamma_dot.is_finite() {
+                    r.gamma_dot
+                } else {
+                    0.0
+                },
+                temperature: t_ok.then_some(r.temperature),
+                vx: vx_ok.then_some(r.vx),
+                phi: phi_ok.then_some(r.phi),
+            })
+            .collect(),
+        provenance: Some(prov),
+    }
+}
+
+/// The time series as CSV text (`indices.csv`).
+pub fn indices_csv(samples: &[Sample]) -> String {
+    let mut s = String::from("t,IS,RSD,one_minus_lacey\n");
+    for x in samples {
+        s.push_str(&format!(
+            "{},{},{},{}\n",
+            x.t, x.is, x.rsd, x.one_minus_lacey
+        ));
+    }
+    s
+}
+
+/// The shear-rate series as CSV text (`shear.csv`).
+pub fn shear_csv(samples: &[Sample]) -> String {
+    let mut s = String::from("t,gamma_dot,u_mean,u_surface,volume_in_range\n");
+    for x in samples {
+        s.push_str(&format!(
+            "{},{},{},{},{}\n",
+            x.t, x.gamma_dot, x.u_mean, x.u_surface, x.volume_in_range
+        ));
+    }
+    s
+}
