@@ -236,7 +236,24 @@ impl Binning {
     }
 }
 
-/// One dataset row as recorded (the `fitting::Row` fields).
+/// Serde helpers that keep `NaN` (not yet known) through JSON as `null`.
+mod nan_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
+/// One dataset row as recorded (the `fitting::Row` fields; `NaN` where not known yet).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RowRec {
     /// Time [s].
@@ -248,12 +265,16 @@ pub struct RowRec {
     /// Its error.
     pub c_err: f64,
     /// Shear rate [1/s].
+    #[serde(with = "nan_null")]
     pub gamma_dot: f64,
     /// Granular temperature [m^2/s^2].
+    #[serde(with = "nan_null")]
     pub temperature: f64,
     /// Streamwise velocity [m/s].
+    #[serde(with = "nan_null")]
     pub vx: f64,
     /// Solid fraction.
+    #[serde(with = "nan_null")]
     pub phi: f64,
 }
 

@@ -160,7 +160,9 @@ const CKP_MAGIC: &[u8; 8] = b"SFCHUTE1";
 
 fn write_checkpoint(path: &Path, sys: &System, st: &RecorderState) -> Result<(), RunError> {
     let dem = sys.checkpoint_bytes();
-    let json = serde_json::to_vec(st).expect("recorder state serialises");
+    let mut value = serde_json::to_value(st).expect("recorder state serialises");
+    exact_floats(&mut value, true);
+    let json = serde_json::to_vec(&value).expect("recorder state serialises");
     let mut bytes = Vec::with_capacity(dem.len() + json.len() + 16);
     bytes.extend_from_slice(CKP_MAGIC);
     bytes.extend_from_slice(&(dem.len() as u64).to_le_bytes());
@@ -170,6 +172,28 @@ fn write_checkpoint(path: &Path, sys: &System, st: &RecorderState) -> Result<(),
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// Floats of the recorder state are stored as their bit patterns (`"f:<hex>"`) so a resumed
+/// run continues from exactly the saved values (decimal text need not round-trip).
+fn exact_floats(v: &mut serde_json::Value, encode: bool) {
+    use serde_json::Value;
+    match v {
+        Value::Number(n) if encode && n.is_f64() => {
+            let x = n.as_f64().expect("f64 number");
+            *v = Value::String(format!("f:{:016x}", x.to_bits()));
+        }
+        Value::String(s) if !encode && s.starts_with("f:") && s.len() == 18 => {
+            if let Ok(bits) = u64::from_str_radix(&s[2..], 16) {
+                if let Some(n) = serde_json::Number::from_f64(f64::from_bits(bits)) {
+                    *v = Value::Number(n);
+                }
+            }
+        }
+        Value::Array(a) => a.iter_mut().for_each(|x| exact_floats(x, encode)),
+        Value::Object(o) => o.values_mut().for_each(|x| exact_floats(x, encode)),
+        _ => {}
+    }
 }
 
 fn read_checkpoint(path: &Path) -> Result<(System, RecorderState), RunError> {
@@ -187,8 +211,11 @@ fn read_checkpoint(path: &Path) -> Result<(System, RecorderState), RunError> {
     }
     let sys =
         System::from_checkpoint_bytes(&data[16..16 + n], path).map_err(|e| bad(e.to_string()))?;
-    let st: RecorderState =
+    let mut value: serde_json::Value =
         serde_json::from_slice(&data[16 + n..]).map_err(|e| bad(format!("recorder state: {e}")))?;
+    exact_floats(&mut value, false);
+    let st: RecorderState =
+        serde_json::from_value(value).map_err(|e| bad(format!("recorder state: {e}")))?;
     Ok((sys, st))
 }
 
