@@ -30,6 +30,7 @@ fn recovers_known_effects_from_synthetic_distributions() {
             Target::Distribution {
                 geometry: g,
                 scaled_exit_times: sample,
+                x_release: None,
             }
         })
         .collect();

@@ -3,21 +3,31 @@
 //! - `segflow pegs walk`: the random-walk model for one particle size (eqs. 5.1-5.2).
 //! - `segflow pegs s-curve`: mean exit time and collisions against `d_eff` (Fig. 55).
 //! - `segflow pegs readings`: the walk under every reading of the seed's ambiguous text.
-//! - `segflow pegs dem`, `segflow pegs compare`: the DEM case and walk-vs-DEM comparison
-//!   (not built yet: they need the DEM engine).
+//! - `segflow pegs table10`: the walk against the seed's Table 10, effect fits.
+//! - `segflow pegs dem`: the DEM case (single-particle trials, seed Figs. 56-57).
+//! - `segflow pegs compare`: walk against DEM (K-S) and the fit of walk effects to the DEM.
 //!
-//! All lengths in metres, the angle in degrees; the device defaults are the experiment of
-//! the seed's Table 9 (2S = 19.05 mm, peg diameter 3.18 mm, L = 726 mm, theta = 26 degrees).
+//! All lengths in metres, the angle in degrees. The walk's device defaults are the
+//! experiment of the seed's Table 9 (2S = 19.05 mm, peg diameter 3.18 mm, L = 726 mm,
+//! theta = 26 degrees); the DEM's are the seed's simulation (2S = 10.4 mm, 1 mm pegs,
+//! L = 208 mm, theta = 15 degrees, 4 mm particles).
 
+use super::UsageError;
 use super::output::{print_json, table};
-use super::{NotBuilt, UsageError};
+use crate::fsutil::write_atomic;
+use crate::pegs::compare::{
+    ParameterInterval, WalkDemComparison, bootstrap_intervals, dem_target, walk_against_dem,
+};
 use crate::pegs::fit::{TABLE10_THEORY, compare, table10_experiment};
 use crate::pegs::{
     CollisionTest, FitSpec, PegGeometry, PegsError, Reading, Release, ReplacementGap, WalkEffect,
     WalkEffects, WalkModel, WalkSummary, compare_readings, fit_effects, s_curve,
 };
+use crate::pegs::{DemMaterial, DemPegCase, DemPegConfig, DemSummary, DemTrial};
+use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};
 use serde::Serialize;
+use std::path::PathBuf;
 
 /// Arguments of `segflow pegs`.
 #[derive(Debug, Args)]
@@ -39,10 +49,11 @@ pub enum PegsCommand {
     /// The walk against the seed's Table 10 (theory and experiment), and the fit of every
     /// subset of walk effects to the measured exit times.
     Table10(Table10Args),
-    /// DEM case of the peg separator (not built yet).
-    Dem(DeferredArgs),
-    /// Walk against DEM exit-time distributions and the fit of walk effects (not built yet).
-    Compare(DeferredArgs),
+    /// DEM case: single-particle trials through pegs built from wall spheres.
+    Dem(DemArgs),
+    /// Walk against DEM exit-time distributions (K-S) over several peg spacings, and the fit
+    /// of walk effects to the DEM distributions with bootstrap intervals.
+    Compare(CompareArgs),
 }
 
 /// The device (defaults: the experiment of the seed's Table 9).
@@ -263,12 +274,133 @@ pub struct Table10Args {
     pub mc: MonteCarloArgs,
 }
 
-/// Arguments of a subcommand that is not built yet.
+/// The DEM device and material (defaults: the seed's typical simulation, Table 9).
+#[derive(Debug, Clone, Args)]
+pub struct DemDeviceArgs {
+    /// Peg diameter 2 R_peg (m), in (0, spacing).
+    #[arg(long, default_value_t = 1.0e-3)]
+    pub peg_diameter: f64,
+    /// Pegged length L along the incline (m), > 0.
+    #[arg(long, default_value_t = 0.208)]
+    pub length: f64,
+    /// Inclination of the plane to the horizontal (degrees), in (0, 90).
+    #[arg(long, default_value_t = 15.0)]
+    pub angle: f64,
+    /// Gravitational acceleration (m/s^2), in [1e-6, 1000].
+    #[arg(long, default_value_t = 9.81)]
+    pub gravity: f64,
+    /// Lattice periods across the periodic box, in [1, 1000].
+    #[arg(long, default_value_t = 1)]
+    pub columns: usize,
+    /// Young's modulus (Pa), in [1e4, 1e12].
+    #[arg(long, default_value_t = 3e7)]
+    pub youngs_modulus: f64,
+    /// Coefficient of restitution, in (0, 1].
+    #[arg(long, default_value_t = 0.5)]
+    pub restitution: f64,
+    /// Sliding friction coefficient, >= 0.
+    #[arg(long, default_value_t = 0.5)]
+    pub friction: f64,
+    /// Density (kg/m^3), in [1, 1e5].
+    #[arg(long, default_value_t = 1190.0)]
+    pub density: f64,
+    /// Give up on a trial after this many unhindered times, in [2, 1000].
+    #[arg(long, default_value_t = 40.0)]
+    pub max_scaled_time: f64,
+}
+
+impl DemDeviceArgs {
+    fn config(&self, particle_diameter: f64, spacing: f64) -> DemPegConfig {
+        let mut c = DemPegConfig::seed_simulation(particle_diameter);
+        c.geometry.peg_diameter = self.peg_diameter;
+        c.geometry.spacing = spacing;
+        c.geometry.length = self.length;
+        c.geometry.angle_deg = self.angle;
+        c.geometry.gravity = self.gravity;
+        c.columns = self.columns;
+        c.max_scaled_time = self.max_scaled_time;
+        c.material = DemMaterial {
+            youngs_modulus: self.youngs_modulus,
+            restitution: self.restitution,
+            friction: self.friction,
+            density: self.density,
+            ..DemMaterial::default()
+        };
+        c
+    }
+}
+
+/// Arguments of `segflow pegs dem`.
 #[derive(Debug, Args)]
-pub struct DeferredArgs {
-    /// Arguments (this subcommand is not built yet).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+pub struct DemArgs {
+    /// Particle diameter 2 R_p (m), in (0, spacing - peg diameter).
+    #[arg(long, default_value_t = 4.0e-3)]
+    pub particle_diameter: f64,
+    /// Centre-to-centre peg spacing 2S (m).
+    #[arg(long, default_value_t = 10.4e-3)]
+    pub spacing: f64,
+    /// Device and material.
+    #[command(flatten)]
+    pub device: DemDeviceArgs,
+    /// Number of single-particle trials, in [1, 1000000].
+    #[arg(long, default_value_t = 1000)]
+    pub trials: usize,
+    /// Seed of the release positions.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Bin width of the scaled exit-time histogram, > 0.
+    #[arg(long, default_value_t = 0.25)]
+    pub bin_width: f64,
+    /// Also write the summary and every trial as JSON to this file (atomically).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON document instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `segflow pegs compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Particle diameter 2 R_p (m).
+    #[arg(long, default_value_t = 4.0e-3)]
+    pub particle_diameter: f64,
+    /// Peg spacings 2S (m), comma-separated (default: Fig. 57's 10.4, 15.6, 20.8 mm, d_eff
+    /// 0.43, 0.27, 0.20 with 1 mm pegs and 4 mm particles).
+    #[arg(long, value_delimiter = ',', default_values_t = [10.4e-3, 15.6e-3, 20.8e-3])]
+    pub spacings: Vec<f64>,
+    /// Device and material.
+    #[command(flatten)]
+    pub device: DemDeviceArgs,
+    /// DEM trials per spacing, in [1, 1000000].
+    #[arg(long, default_value_t = 1000)]
+    pub trials: usize,
+    /// Walk trials per spacing and evaluation, in [1, 100000000].
+    #[arg(long, default_value_t = 20_000)]
+    pub walk_trials: usize,
+    /// Walk effects to fit, comma-separated (speed_carryover, rolling_acceleration,
+    /// lateral_spread, transverse_jitter).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_values_t = ["speed_carryover".to_string(), "rolling_acceleration".to_string(), "lateral_spread".to_string(), "transverse_jitter".to_string()]
+    )]
+    pub fit: Vec<String>,
+    /// Largest number of objective evaluations of the fit, in [10, 100000].
+    #[arg(long, default_value_t = 400)]
+    pub max_evaluations: usize,
+    /// Bootstrap resamples for the parameter intervals (0: none), in {0} or [2, 10000].
+    #[arg(long, default_value_t = 20)]
+    pub bootstrap: usize,
+    /// Seed of DEM releases, walk streams and bootstrap.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Also write the report (with every DEM trial) as JSON to this file (atomically).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON document instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `segflow pegs`.
@@ -278,16 +410,8 @@ pub fn run(args: PegsArgs) -> anyhow::Result<()> {
         PegsCommand::SCurve(a) => run_s_curve(a),
         PegsCommand::Readings(a) => run_readings(a),
         PegsCommand::Table10(a) => run_table10(a),
-        PegsCommand::Dem(_) => Err(NotBuilt {
-            what: "pegs dem",
-            detail: "needs the DEM engine (a System with wall particles, gravity and contacts)",
-        }
-        .into()),
-        PegsCommand::Compare(_) => Err(NotBuilt {
-            what: "pegs compare",
-            detail: "needs the DEM case `segflow pegs dem`",
-        }
-        .into()),
+        PegsCommand::Dem(a) => run_dem(a),
+        PegsCommand::Compare(a) => run_compare(a),
     }
 }
 
@@ -659,5 +783,313 @@ fn run_table10(a: Table10Args) -> anyhow::Result<()> {
         ]);
     }
     print!("{}", table(&t));
+    Ok(())
+}
+
+/// JSON document of `segflow pegs dem`.
+#[derive(Debug, Serialize)]
+struct DemReport<'a> {
+    config: DemPegConfig,
+    #[serde(flatten)]
+    summary: &'a DemSummary,
+    walk_mean_scaled_exit_time: f64,
+    walk_mean_collisions: f64,
+    ks_walk_vs_dem: &'a WalkDemComparison,
+    trials: &'a [DemTrial],
+}
+
+fn check_dem_material(d: &DemDeviceArgs) -> anyhow::Result<()> {
+    let bad = |flag: &str, v: f64, allowed: &str| -> anyhow::Result<()> {
+        Err(UsageError(format!(
+            "invalid --{flag}: {v} is out of range: allowed {allowed}"
+        ))
+        .into())
+    };
+    if !(d.restitution > 0.0 && d.restitution <= 1.0) {
+        return bad("restitution", d.restitution, "(0, 1]");
+    }
+    if !(d.friction.is_finite() && d.friction >= 0.0) {
+        return bad("friction", d.friction, "[0, inf)");
+    }
+    Ok(())
+}
+
+fn run_dem(a: DemArgs) -> anyhow::Result<()> {
+    check_bin_width(a.bin_width)?;
+    check_dem_material(&a.device)?;
+    let case = DemPegCase::new(a.device.config(a.particle_diameter, a.spacing)).map_err(usage)?;
+    let trials = case.run(a.trials, a.seed).map_err(usage_or_failure)?;
+    let summary = DemSummary::new(&case, &trials, a.seed, a.bin_width)?;
+    let walk = crate::pegs::WalkModel {
+        x_release: case.x_release,
+        ..WalkModel::seed_walk(case.config.geometry).map_err(usage)?
+    };
+    let ws = walk.simulate(20_000, a.seed, a.bin_width)?;
+    let ks = walk_against_dem(
+        &case,
+        &trials,
+        Reading::default(),
+        WalkEffects::none(),
+        20_000,
+        a.seed,
+    )?;
+    let report = DemReport {
+        config: case.config,
+        summary: &summary,
+        walk_mean_scaled_exit_time: ws.mean_scaled_exit_time,
+        walk_mean_collisions: ws.mean_collisions,
+        ks_walk_vs_dem: &ks,
+        trials: &trials,
+    };
+    if let Some(path) = &a.out {
+        let text = serde_json::to_string_pretty(&report)?;
+        write_atomic(path, text.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if a.json {
+        return print_json(&report);
+    }
+    let g = case.config.geometry;
+    println!(
+        "DEM pegs: particle {:.3} mm, pegs {:.3} mm at 2S = {:.3} mm, L = {} m, theta = {} deg, d_eff = {:.3}, dt = {:.2e} s",
+        g.particle_diameter * 1e3,
+        g.peg_diameter * 1e3,
+        g.spacing * 1e3,
+        g.length,
+        g.angle_deg,
+        summary.d_eff,
+        summary.dt
+    );
+    let rows = vec![
+        vec![
+            "quantity".into(),
+            "DEM".into(),
+            "walk (seed reading)".into(),
+        ],
+        vec![
+            "trials (exited / stuck)".into(),
+            format!(
+                "{} ({} / {})",
+                summary.trials, summary.exited, summary.stuck
+            ),
+            "20000".into(),
+        ],
+        vec![
+            "mean scaled exit time".into(),
+            format!("{:.3}", summary.mean_scaled_exit_time),
+            format!("{:.3}", ws.mean_scaled_exit_time),
+        ],
+        vec![
+            "most probable scaled exit time".into(),
+            format!("{:.3}", summary.most_probable_scaled_exit_time),
+            format!("{:.3}", ws.most_probable_scaled_exit_time),
+        ],
+        vec![
+            "mean exit time (s)".into(),
+            format!(
+                "{:.4} +- {:.4}",
+                summary.mean_exit_time, summary.mean_exit_time_stderr
+            ),
+            format!("{:.4}", ws.mean_exit_time),
+        ],
+        vec![
+            "mean collisions".into(),
+            format!("{:.2}", summary.mean_collisions),
+            format!("{:.2}", ws.mean_collisions),
+        ],
+        vec![
+            "K-S D (p)".into(),
+            format!("{:.3} ({:.2e})", ks.ks.statistic, ks.ks.p_value),
+            String::new(),
+        ],
+    ];
+    print!("{}", table(&rows));
+    Ok(())
+}
+
+/// A DEM failure during a run is a failure (exit 1); a rejected set-up is a usage error.
+fn usage_or_failure(e: PegsError) -> anyhow::Error {
+    match e {
+        PegsError::Dem { .. } => anyhow::Error::new(e),
+        other => usage(other),
+    }
+}
+
+/// One spacing of `segflow pegs compare`.
+#[derive(Debug, Serialize)]
+struct CompareRow {
+    spacing: f64,
+    d_eff: f64,
+    dem: DemSummary,
+    before: WalkDemComparison,
+    after: WalkDemComparison,
+    trials: Vec<DemTrial>,
+}
+
+/// JSON document of `segflow pegs compare`.
+#[derive(Debug, Serialize)]
+struct CompareReport {
+    particle_diameter: f64,
+    rows: Vec<CompareRow>,
+    fit: crate::pegs::EffectFit,
+    intervals: Vec<ParameterInterval>,
+}
+
+fn parse_effect(name: &str) -> anyhow::Result<WalkEffect> {
+    WalkEffect::ALL
+        .into_iter()
+        .find(|e| e.name() == name.trim())
+        .ok_or_else(|| {
+            let names: Vec<_> = WalkEffect::ALL.iter().map(|e| e.name()).collect();
+            UsageError(format!(
+                "invalid --fit: unknown effect `{name}`: allowed {}",
+                names.join(", ")
+            ))
+            .into()
+        })
+}
+
+fn run_compare(a: CompareArgs) -> anyhow::Result<()> {
+    check_dem_material(&a.device)?;
+    if !(10..=100_000).contains(&a.max_evaluations) {
+        return Err(UsageError(format!(
+            "invalid --max-evaluations: {} is out of range: allowed [10, 100000]",
+            a.max_evaluations
+        ))
+        .into());
+    }
+    if a.bootstrap == 1 || a.bootstrap > 10_000 {
+        return Err(UsageError(format!(
+            "invalid --bootstrap: {} is out of range: allowed 0 or [2, 10000]",
+            a.bootstrap
+        ))
+        .into());
+    }
+    if a.spacings.is_empty() {
+        return Err(UsageError("invalid --spacings: give at least one spacing".into()).into());
+    }
+    let free = a
+        .fit
+        .iter()
+        .map(|n| parse_effect(n))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut cases = Vec::new();
+    for &s in &a.spacings {
+        let case = DemPegCase::new(a.device.config(a.particle_diameter, s)).map_err(usage)?;
+        cases.push(case);
+    }
+    let mut dem = Vec::new();
+    for case in &cases {
+        let trials = case.run(a.trials, a.seed).map_err(usage_or_failure)?;
+        eprintln!(
+            "DEM 2S = {:.2} mm (d_eff {:.3}): {} trials done",
+            case.config.geometry.spacing * 1e3,
+            case.lattice.d_eff(),
+            trials.len()
+        );
+        dem.push(trials);
+    }
+    let targets = cases
+        .iter()
+        .zip(&dem)
+        .map(|(c, t)| dem_target(c, t))
+        .collect::<Result<Vec<_>, _>>()?;
+    let spec = FitSpec {
+        free,
+        fixed: WalkEffects::none(),
+        reading: Reading::default(),
+        trials: a.walk_trials,
+        seed: a.seed,
+        max_evaluations: a.max_evaluations,
+    };
+    let fit = fit_effects(&targets, &spec).map_err(usage)?;
+    let intervals = if a.bootstrap >= 2 {
+        bootstrap_intervals(&targets, &spec, &fit, a.bootstrap, a.seed)?
+    } else {
+        Vec::new()
+    };
+    let mut rows = Vec::new();
+    for ((case, trials), &s) in cases.iter().zip(dem).zip(&a.spacings) {
+        let before = walk_against_dem(
+            case,
+            &trials,
+            spec.reading,
+            WalkEffects::none(),
+            a.walk_trials,
+            a.seed,
+        )?;
+        let after = walk_against_dem(
+            case,
+            &trials,
+            spec.reading,
+            fit.effects,
+            a.walk_trials,
+            a.seed,
+        )?;
+        rows.push(CompareRow {
+            spacing: s,
+            d_eff: case.lattice.d_eff(),
+            dem: DemSummary::new(case, &trials, a.seed, 0.25)?,
+            before,
+            after,
+            trials,
+        });
+    }
+    let report = CompareReport {
+        particle_diameter: a.particle_diameter,
+        rows,
+        fit,
+        intervals,
+    };
+    if let Some(path) = &a.out {
+        let text = serde_json::to_string_pretty(&report)?;
+        write_atomic(path, text.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if a.json {
+        return print_json(&report);
+    }
+    let mut t = vec![vec![
+        "2S (mm)".into(),
+        "d_eff".into(),
+        "DEM mean t/t_u".into(),
+        "DEM mode".into(),
+        "DEM collisions".into(),
+        "walk mean t/t_u".into(),
+        "K-S D before (p)".into(),
+        "fitted walk mean".into(),
+        "K-S D after (p)".into(),
+    ]];
+    for r in &report.rows {
+        t.push(vec![
+            format!("{:.2}", r.spacing * 1e3),
+            format!("{:.3}", r.d_eff),
+            format!("{:.3}", r.dem.mean_scaled_exit_time),
+            format!("{:.2}", r.dem.most_probable_scaled_exit_time),
+            format!("{:.2}", r.dem.mean_collisions),
+            format!("{:.3}", r.before.walk_mean_scaled_exit_time),
+            format!("{:.3} ({:.1e})", r.before.ks.statistic, r.before.ks.p_value),
+            format!("{:.3}", r.after.walk_mean_scaled_exit_time),
+            format!("{:.3} ({:.1e})", r.after.ks.statistic, r.after.ks.p_value),
+        ]);
+    }
+    print!("{}", table(&t));
+    println!(
+        "\nfit: objective {:.2} -> {:.2} in {} evaluations",
+        report.fit.start_objective, report.fit.objective, report.fit.evaluations
+    );
+    for (e, v) in &report.fit.parameters {
+        let iv = report.intervals.iter().find(|i| i.effect == *e);
+        match iv {
+            Some(i) => println!(
+                "  {} = {v:.3}  (bootstrap 95%: [{:.3}, {:.3}], sd {:.3})",
+                e.name(),
+                i.lower,
+                i.upper,
+                i.std
+            ),
+            None => println!("  {} = {v:.3}", e.name()),
+        }
+    }
     Ok(())
 }

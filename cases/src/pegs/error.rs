@@ -1,7 +1,7 @@
 //! Typed errors of the peg-separator models.
 
 /// Why a peg-separator configuration or computation was rejected.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum PegsError {
     /// A numeric parameter lies outside its allowed range.
@@ -29,6 +29,15 @@ pub enum PegsError {
         /// `d_eff = R_p / (S - R_peg)`.
         d_eff: f64,
     },
+    /// The DEM engine refused the set-up or failed during a run.
+    #[error("DEM peg case, trial {trial}: {source}")]
+    Dem {
+        /// The trial (or monolayer run) that failed.
+        trial: usize,
+        /// The engine's error.
+        #[source]
+        source: dem::DemError,
+    },
     /// A statistic needs at least one sample on each side.
     #[error("{what} needs at least one sample, got none")]
     Empty {
@@ -43,7 +52,7 @@ impl PegsError {
         match self {
             PegsError::OutOfRange { field, .. } => Some(field),
             PegsError::ParticleDoesNotFit { .. } => Some("particle_diameter"),
-            PegsError::Empty { .. } => None,
+            PegsError::Empty { .. } | PegsError::Dem { .. } => None,
         }
     }
 }

@@ -44,6 +44,10 @@ pub enum Target {
         geometry: PegGeometry,
         /// Scaled exit times.
         scaled_exit_times: Vec<f64>,
+        /// Release position of the target's trials relative to the first row (m), when it
+        /// differs from the walk's reading (the DEM case releases `R_p + R_peg` downstream
+        /// of the walk's release); the walk then starts there and scales by its own `t_u`.
+        x_release: Option<f64>,
     },
 }
 
@@ -125,7 +129,13 @@ pub fn compare(
     targets
         .iter()
         .map(|target| {
-            let model = WalkModel::new(*target.geometry(), reading, effects)?;
+            let mut model = WalkModel::new(*target.geometry(), reading, effects)?;
+            if let Target::Distribution {
+                x_release: Some(x), ..
+            } = target
+            {
+                model.x_release = *x;
+            }
             let out = model.run(trials, seed)?;
             let n = out.len() as f64;
             let walk_mean = out.iter().map(|o| o.exit_time).sum::<f64>() / n;

@@ -4,6 +4,10 @@
 //! - [`geometry`]: the lattice ([`PegGeometry`] raw values, [`PegLattice`] validated).
 //! - [`walk`]: the Monte Carlo walk of eqs. 5.1-5.2 ([`WalkModel`], [`WalkSummary`], the
 //!   S-curve [`s_curve`] and [`compare_readings`]).
+//! - [`dem_case`]: the DEM case, single particles through pegs built from wall spheres
+//!   ([`DemPegCase`]).
+//! - [`compare`]: the walk against DEM samples (K-S), DEM samples as fit targets, bootstrap
+//!   intervals of fitted effects.
 //! - [`effects`]: the effects that relax the seed's assumptions ([`WalkEffect`]) and the
 //!   readings of its ambiguous text ([`Reading`]).
 //! - [`fit`]: fitting effects to measured means or exit-time distributions
@@ -17,6 +21,8 @@
 //! assert!(s.mean_exit_time > s.unhindered_time);
 //! ```
 
+pub mod compare;
+pub mod dem_case;
 pub mod effects;
 pub mod error;
 pub mod fit;
@@ -24,6 +30,7 @@ pub mod geometry;
 pub mod stats;
 pub mod walk;
 
+pub use dem_case::{DemMaterial, DemPegCase, DemPegConfig, DemSummary, DemTrial};
 pub use effects::{CollisionTest, Reading, Release, ReplacementGap, WalkEffect, WalkEffects};
 pub use error::PegsError;
 pub use fit::{EffectFit, FitSpec, Target, fit_effects};

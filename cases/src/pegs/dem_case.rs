@@ -1,0 +1,434 @@
+//! The DEM case `pegs`: single particles rolling down an inclined plane through a triangular
+//! lattice of pegs built from wall spheres (seed section 5.1.2.2, Figs. 50, 56-57).
+//!
+//! Set-up (one independent [`dem::System`] per trial; trials run in parallel):
+//! - Frame: `x` down the incline, `y` across it, `z` normal to the plane; gravity
+//!   `g (sin theta, 0, -cos theta)`. The base is a frictional plane at `z = 0`, a lid plane at
+//!   `z = lid_factor d_p` keeps the particle in a monolayer (the experiment's plexiglass
+//!   cover, section 5.1.1).
+//! - Pegs: each peg is a column of overlapping fixed wall spheres of radius `R_peg`, centres
+//!   `peg_sphere_spacing R_peg` apart along `z`, one of them at the particle-centre height
+//!   `z = R_p` (so the peg acts as a cylinder of radius `R_peg` for a particle rolling on the
+//!   plane; between spheres the column's radius is `R_peg sqrt(1 - spacing^2/4)`, 0.968
+//!   `R_peg` at the default spacing 0.5). The seed builds its pegs from 1 mm spheres; a
+//!   column of single spheres is the same thing for a 1 mm peg.
+//! - The lattice is the walk's ([`super::geometry`]): rows `H_p = 2S sin(pi/3)` apart, odd
+//!   rows shifted by `S`. The box is periodic across (`columns` lattice periods, default 1;
+//!   the seed's box is 52 mm, 5 periods, which changes nothing for one particle) and along the flow over one lattice period
+//!   `2 H_p`: a single particle in a perfect lattice sees the same pegs, and its unwrapped
+//!   streamwise position measures the distance travelled. This keeps a trial at a few
+//!   hundred wall spheres instead of the whole device.
+//! - Release: at rest on the plane, `z = R_p`, at a uniformly random `y` over one period
+//!   (ChaCha8 stream `i` for trial `i`), just downstream of a row, `x = -H_p + R_p + R_peg`
+//!   (1 um clearance) relative to the first row, the nearest the walk's release (`H_p`
+//!   above the first row) a particle can start without touching that row. The trial ends
+//!   when the unwrapped `x` reaches the exit line `x = L` (time interpolated linearly within
+//!   the step), or after `max_scaled_time` unhindered times (then reported as stuck).
+//! - A collision is counted when the particle's centre comes within `R_p + R_peg + 1 um` of a
+//!   peg axis (horizontal distance) after having been farther away.
+//! - Contact law: `hertz_restitution` (LIGGGHTS `model hertz tangential history`), one
+//!   material for particle, pegs and planes. Time step: the smaller of 1/4 of the particle's
+//!   Rayleigh time and 1/50 of the Hertz contact time of a particle-peg impact at the
+//!   unhindered exit speed (the pegs are fixed, so their own Rayleigh time does not limit it).
+
+use super::error::PegsError;
+use super::geometry::{PegGeometry, PegLattice, ROLLING_FACTOR};
+use super::stats::{Histogram, mean_std};
+use dem::{ContactLaw, Material, Plane, SimBox, Sphere, SystemBuilder};
+use rand::Rng;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Clearance added to contact distances (m).
+const CLEARANCE: f64 = 1e-6;
+
+/// Material of particle, pegs and planes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DemMaterial {
+    /// Young's modulus E (Pa); default 3e7, the seed's "soft" value (Table 3).
+    pub youngs_modulus: f64,
+    /// Poisson ratio; default 0.3.
+    pub poisson_ratio: f64,
+    /// Density (kg/m^3); default 1190 (acrylic, the experiment's balls).
+    pub density: f64,
+    /// Sliding friction coefficient; default 0.5.
+    pub friction: f64,
+    /// Coefficient of restitution; default 0.5.
+    pub restitution: f64,
+}
+
+impl Default for DemMaterial {
+    fn default() -> Self {
+        Self {
+            youngs_modulus: 3e7,
+            poisson_ratio: 0.3,
+            density: 1190.0,
+            friction: 0.5,
+            restitution: 0.5,
+        }
+    }
+}
+
+/// Configuration of the single-particle DEM case.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DemPegConfig {
+    /// Device and particle (the walk's geometry).
+    pub geometry: PegGeometry,
+    /// Lattice periods across the periodic box (width `columns 2S`), in [1, 1000]; default 1
+    /// (a single particle in a perfect lattice sees the same pegs for any width: 1 and 5
+    /// columns give exit times equal to 1e-8; one column is 5 times cheaper).
+    pub columns: usize,
+    /// Material.
+    pub material: DemMaterial,
+    /// Axial spacing of a peg column's spheres in units of `R_peg`, in [0.1, 2]; default 0.5.
+    pub peg_sphere_spacing: f64,
+    /// Lid height in particle diameters, in [1.05, 10]; default 1.5.
+    pub lid_factor: f64,
+    /// Give up after this many unhindered times, in [2, 1000]; default 40.
+    pub max_scaled_time: f64,
+}
+
+impl DemPegConfig {
+    /// The seed's typical DEM device (Table 9: 2S = 10.4 mm, 1 mm pegs, L = 208 mm,
+    /// theta = 15 degrees) for a particle of diameter `particle_diameter` (m), one lattice
+    /// period wide.
+    pub fn seed_simulation(particle_diameter: f64) -> Self {
+        Self {
+            geometry: PegGeometry::table9_simulation(particle_diameter),
+            columns: 1,
+            material: DemMaterial::default(),
+            peg_sphere_spacing: 0.5,
+            lid_factor: 1.5,
+            max_scaled_time: 40.0,
+        }
+    }
+}
+
+/// What one DEM trial produced.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DemTrial {
+    /// Time from release to the exit line (s); `None` when the particle had not left after
+    /// `max_scaled_time` unhindered times.
+    pub exit_time: Option<f64>,
+    /// Number of peg collisions.
+    pub collisions: u32,
+    /// Transverse displacement from release to exit (m).
+    pub lateral_displacement: f64,
+    /// Highest centre height reached above the plane (m): `R_p` when it never left the plane.
+    pub max_height: f64,
+}
+
+/// A validated DEM peg case with its derived constants.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DemPegCase {
+    /// Configuration.
+    pub config: DemPegConfig,
+    /// The lattice.
+    pub lattice: PegLattice,
+    /// Release position relative to the first row (m).
+    pub x_release: f64,
+    /// Time step (s).
+    pub dt: f64,
+}
+
+impl DemPegCase {
+    /// Validates the configuration.
+    pub fn new(config: DemPegConfig) -> Result<Self, PegsError> {
+        let lattice = config.geometry.lattice()?;
+        let range = |field: &'static str, v: f64, lo: f64, hi: f64| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(PegsError::OutOfRange {
+                    field,
+                    value: v,
+                    allowed: format!("[{lo}, {hi}]"),
+                })
+            }
+        };
+        range("columns", config.columns as f64, 1.0, 1000.0)?;
+        range("peg_sphere_spacing", config.peg_sphere_spacing, 0.1, 2.0)?;
+        range("lid_factor", config.lid_factor, 1.05, 10.0)?;
+        range("max_scaled_time", config.max_scaled_time, 2.0, 1000.0)?;
+        if lattice.peg_radius <= 0.0 {
+            return Err(PegsError::OutOfRange {
+                field: "peg_diameter",
+                value: config.geometry.peg_diameter,
+                allowed: "> 0 m for the DEM case (pegs are spheres)".into(),
+            });
+        }
+        let m = config.material;
+        range("youngs_modulus", m.youngs_modulus, 1e4, 1e12)?;
+        range("density", m.density, 1.0, 1e5)?;
+        let c = lattice.particle_radius + lattice.peg_radius;
+        let x_release = -lattice.row_spacing + c + CLEARANCE;
+        // Time step: 1/4 Rayleigh time of the particle, 1/50 of the Hertz impact time.
+        let mat = Material::new(m.youngs_modulus, m.poisson_ratio, m.density);
+        let t_r = dem::integrate::rayleigh_time(&mat, lattice.particle_radius);
+        let mass = m.density * 4.0 / 3.0 * std::f64::consts::PI * lattice.particle_radius.powi(3);
+        let r_star = lattice.particle_radius * lattice.peg_radius / c;
+        let e_star = m.youngs_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
+        let v = (2.0 * lattice.g_along * (config.geometry.length - x_release))
+            .sqrt()
+            .max(0.05);
+        let t_c = 2.87 * (mass * mass / (r_star * e_star * e_star * v)).powf(0.2);
+        Ok(Self {
+            config,
+            lattice,
+            x_release,
+            dt: (0.25 * t_r).min(t_c / 50.0),
+        })
+    }
+
+    /// Unhindered time over the DEM's path, eq. 5.1: `sqrt(2 (L - x_release) / a_0)`,
+    /// `a_0 = (5/7) g sin(theta)` (s).
+    pub fn unhindered_time(&self) -> f64 {
+        (2.0 * (self.config.geometry.length - self.x_release)
+            / (ROLLING_FACTOR * self.lattice.g_along))
+            .sqrt()
+    }
+
+    /// Horizontal distance from `(x, y)` (relative to the first row) to the nearest peg axis.
+    fn peg_distance(&self, x: f64, y: f64) -> f64 {
+        let lat = &self.lattice;
+        let r = (x / lat.row_spacing).floor() as i64;
+        let two_s = lat.geometry.spacing;
+        let mut best = f64::INFINITY;
+        for row in [r, r + 1] {
+            let off = if row.rem_euclid(2) == 0 {
+                0.0
+            } else {
+                lat.half_spacing
+            };
+            let u = (y - off).rem_euclid(two_s);
+            let dy = u.min(two_s - u);
+            let dx = x - row as f64 * lat.row_spacing;
+            best = best.min((dx * dx + dy * dy).sqrt());
+        }
+        best
+    }
+
+    /// Builds the system of one trial released at transverse position `y0`; returns the
+    /// system, the free particle's id and the box-frame offset of the first row.
+    fn build(&self, y0: f64, trial: usize) -> Result<(dem::System, u64, f64), PegsError> {
+        let lat = &self.lattice;
+        let cfg = &self.config;
+        let (rp, rg) = (lat.particle_radius, lat.peg_radius);
+        let lx = 2.0 * lat.row_spacing;
+        let ly = cfg.columns as f64 * lat.geometry.spacing;
+        let lid = cfg.lid_factor * 2.0 * rp;
+        let sbox = SimBox::new([0.0, 0.0, -rg], [lx, ly, lid + rg], [true, true, false]);
+        let mut b = SystemBuilder::new(sbox);
+        let m = cfg.material;
+        let mat = b
+            .material(
+                Material::new(m.youngs_modulus, m.poisson_ratio, m.density)
+                    .with_friction(m.friction)
+                    .with_restitution(m.restitution),
+            )
+            .map_err(|source| PegsError::Dem { trial, source })?;
+        let theta = cfg.geometry.angle_deg.to_radians();
+        let g = cfg.geometry.gravity;
+        b.contact_law(ContactLaw::hertz_restitution())
+            .gravity([g * theta.sin(), 0.0, -g * theta.cos()])
+            .time_step(self.dt)
+            .force_time_step(true)
+            .add_plane(Plane::fixed([0.0; 3], [0.0, 0.0, 1.0], mat))
+            .add_plane(Plane::fixed([0.0, 0.0, lid], [0.0, 0.0, -1.0], mat));
+        // Peg columns: rows at box x = 0 (even) and H_p (odd).
+        let dz = cfg.peg_sphere_spacing * rg;
+        let j_lo = -((rp / dz).floor() as i64);
+        let j_hi = ((lid - rp) / dz).ceil() as i64;
+        for row in 0..2usize {
+            let x = row as f64 * lat.row_spacing;
+            let off = lat.row_offset(row);
+            for col in 0..cfg.columns {
+                let y = (off + col as f64 * lat.geometry.spacing).rem_euclid(ly);
+                for j in j_lo..=j_hi {
+                    let z = rp + j as f64 * dz;
+                    b.add_wall_sphere(Sphere::new([x, y, z], rg, mat), 0);
+                }
+            }
+        }
+        // The first row of the device is the even row at box x = 2 H_p (= 0): release just
+        // downstream of the odd row at box x = H_p.
+        let first_row = lx;
+        let x0 = first_row + self.x_release;
+        let id = b.add_sphere(Sphere::new([x0, y0.rem_euclid(ly), rp], rp, mat));
+        let sys = b
+            .build()
+            .map_err(|source| PegsError::Dem { trial, source })?;
+        Ok((sys, id, first_row))
+    }
+
+    /// Runs trial `trial` with seed `seed`: release at a uniformly random `y` over one
+    /// lattice period (the first draw of ChaCha8 stream `trial`).
+    pub fn trial(&self, trial: usize, seed: u64) -> Result<DemTrial, PegsError> {
+        let mut rng = super::walk::WalkModel::trial_rng(seed, trial as u64);
+        let y0 = rng.random::<f64>() * self.lattice.geometry.spacing;
+        self.trial_at(trial, y0)
+    }
+
+    /// Runs one trial released at transverse position `y0` (m; the first row's pegs sit at
+    /// `y = j 2S`); `trial` only labels errors.
+    pub fn trial_at(&self, trial: usize, y0: f64) -> Result<DemTrial, PegsError> {
+        let (mut sys, id, first_row) = self.build(y0, trial)?;
+        let lat = &self.lattice;
+        let l = self.config.geometry.length;
+        let c = lat.particle_radius + lat.peg_radius + CLEARANCE;
+        let t_max = self.config.max_scaled_time * self.unhindered_time();
+        let start = sys.unwrapped_position(sys.index_of(id));
+        let (mut x_prev, mut t_prev) = (start.x - first_row, 0.0);
+        let mut in_contact = false;
+        let mut collisions = 0u32;
+        let mut max_height = start.z;
+        loop {
+            sys.step()
+                .map_err(|source| PegsError::Dem { trial, source })?;
+            let k = sys.index_of(id);
+            let p = sys.unwrapped_position(k);
+            let x = p.x - first_row;
+            let t = sys.time();
+            max_height = max_height.max(p.z);
+            let touching = self.peg_distance(x, p.y) < c;
+            if touching && !in_contact {
+                collisions += 1;
+            }
+            in_contact = touching;
+            if x >= l {
+                let f = if x > x_prev {
+                    (l - x_prev) / (x - x_prev)
+                } else {
+                    1.0
+                };
+                return Ok(DemTrial {
+                    exit_time: Some(t_prev + f * (t - t_prev)),
+                    collisions,
+                    lateral_displacement: p.y - start.y,
+                    max_height,
+                });
+            }
+            if t > t_max {
+                return Ok(DemTrial {
+                    exit_time: None,
+                    collisions,
+                    lateral_displacement: p.y - start.y,
+                    max_height,
+                });
+            }
+            x_prev = x;
+            t_prev = t;
+        }
+    }
+
+    /// Runs `trials` trials in parallel (trial `i` on stream `i` of `seed`), in trial order.
+    pub fn run(&self, trials: usize, seed: u64) -> Result<Vec<DemTrial>, PegsError> {
+        if trials == 0 || trials > 1_000_000 {
+            return Err(PegsError::OutOfRange {
+                field: "trials",
+                value: trials as f64,
+                allowed: "[1, 1000000]".into(),
+            });
+        }
+        (0..trials)
+            .into_par_iter()
+            .map(|i| self.trial(i, seed))
+            .collect()
+    }
+}
+
+/// Statistics of a set of DEM trials (over the trials that exited).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DemSummary {
+    /// Number of trials.
+    pub trials: usize,
+    /// Seed of the release positions.
+    pub seed: u64,
+    /// Effective diameter `d_eff = R_p / (S - R_peg)`.
+    pub d_eff: f64,
+    /// Time step (s).
+    pub dt: f64,
+    /// Unhindered time over the DEM's path (s).
+    pub unhindered_time: f64,
+    /// Trials that reached the exit.
+    pub exited: usize,
+    /// Trials that had not left after `max_scaled_time` unhindered times.
+    pub stuck: usize,
+    /// Mean exit time (s).
+    pub mean_exit_time: f64,
+    /// Its standard error (s).
+    pub mean_exit_time_stderr: f64,
+    /// Mean exit time over the unhindered time.
+    pub mean_scaled_exit_time: f64,
+    /// Most probable exit time (centre of the fullest bin of the scaled histogram, times
+    /// `t_u`) (s).
+    pub most_probable_exit_time: f64,
+    /// Most probable scaled exit time.
+    pub most_probable_scaled_exit_time: f64,
+    /// Mean number of peg collisions.
+    pub mean_collisions: f64,
+    /// Number of trials with `i` collisions at index `i`.
+    pub collisions_histogram: Vec<u64>,
+    /// Histogram of the scaled exit time, from 0.
+    pub exit_time_histogram: Histogram,
+    /// Mean squared transverse displacement (m^2).
+    pub mean_square_lateral_displacement: f64,
+    /// Highest centre height over all trials (m).
+    pub max_height: f64,
+}
+
+impl DemSummary {
+    /// Summarises `trials` of `case` (sums in trial order).
+    pub fn new(
+        case: &DemPegCase,
+        trials: &[DemTrial],
+        seed: u64,
+        bin_width: f64,
+    ) -> Result<Self, PegsError> {
+        let tu = case.unhindered_time();
+        let times: Vec<f64> = trials.iter().filter_map(|t| t.exit_time).collect();
+        if times.is_empty() {
+            return Err(PegsError::Empty {
+                what: "DEM summary (no trial exited)",
+            });
+        }
+        let scaled: Vec<f64> = times.iter().map(|t| t / tu).collect();
+        let (mt, st) = mean_std(&times);
+        let hist = Histogram::new(&scaled, 0.0, bin_width)?;
+        let done: Vec<&DemTrial> = trials.iter().filter(|t| t.exit_time.is_some()).collect();
+        let max_c = done
+            .iter()
+            .map(|t| t.collisions as usize)
+            .max()
+            .unwrap_or(0);
+        let mut chist = vec![0u64; max_c + 1];
+        for t in &done {
+            chist[t.collisions as usize] += 1;
+        }
+        let n = done.len() as f64;
+        let mode = hist.mode();
+        Ok(Self {
+            trials: trials.len(),
+            seed,
+            d_eff: case.lattice.d_eff(),
+            dt: case.dt,
+            unhindered_time: tu,
+            exited: done.len(),
+            stuck: trials.len() - done.len(),
+            mean_exit_time: mt,
+            mean_exit_time_stderr: st / n.sqrt(),
+            mean_scaled_exit_time: mt / tu,
+            most_probable_exit_time: mode * tu,
+            most_probable_scaled_exit_time: mode,
+            mean_collisions: done.iter().map(|t| f64::from(t.collisions)).sum::<f64>() / n,
+            collisions_histogram: chist,
+            exit_time_histogram: hist,
+            mean_square_lateral_displacement: done
+                .iter()
+                .map(|t| t.lateral_displacement.powi(2))
+                .sum::<f64>()
+                / n,
+            max_height: trials.iter().map(|t| t.max_height).fold(0.0, f64::max),
+        })
+    }
+}
