@@ -27,3 +27,4 @@ pub use diagnose::{
     AutoDiagnosis, DiagnoseOptions, Diagnosis, Library, Verdict, diagnose, diagnose_auto,
 };
 pub mod plot;
+pub mod synth;

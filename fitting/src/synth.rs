@@ -1,0 +1,134 @@
+//! Synthetic datasets: the continuum model's bin averages plus seeded Gaussian noise.
+//!
+//! Used to test the diagnosis on data it was not tuned to (other parameters, hidden effects
+//! in and out of the library) and by the custom-effect example. The truth is solved on a
+//! finer grid than the fits use (`cells_per_bin = 10`, `rtol = 1e-7`), as a real measurement
+//! knows nothing of the fitting grid. Noise: independent `N(0, noise_sigma^2)` on every row
+//! after the initial profile, from a ChaCha8 stream seeded with `seed` (portable, so the same
+//! seed gives the same dataset everywhere).
+
+use crate::data::{Dataset, Row};
+use crate::fit::FitError;
+use continuum::{FlowProfile, Mixture, Model, Problem, SolverOptions};
+use rand::{Rng, SeedableRng};
+
+/// What to synthesise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthSpec {
+    /// Dataset name.
+    pub name: String,
+    /// Small diameter [m].
+    pub d_small: f64,
+    /// Large diameter [m].
+    pub d_large: f64,
+    /// Mean small fraction of the well-mixed start.
+    pub c_mean: f64,
+    /// Layer depth [m].
+    pub height: f64,
+    /// Shear rate per bin [1/s] (its length sets the number of bins).
+    pub gamma_dot: Vec<f64>,
+    /// Granular temperature per bin [m^2/s^2], if the data should carry it.
+    pub temperature: Option<Vec<f64>>,
+    /// Output times after the start [s] (the start, t = 0, is added).
+    pub times: Vec<f64>,
+    /// Standard deviation of the noise (also written as `c_err`).
+    pub noise_sigma: f64,
+    /// Seed of the noise stream.
+    pub seed: u64,
+}
+
+/// One standard normal draw (Box-Muller).
+fn normal(rng: &mut rand_chacha::ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random();
+    let u2: f64 = rng.random();
+    (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// The model's noise-free bin averages `[time][bin]` at `0` and `spec.times`.
+pub fn truth(model: &Model, params: &[f64], spec: &SynthSpec) -> Result<Vec<Vec<f64>>, FitError> {
+    let nb = spec.gamma_dot.len();
+    let dy = spec.height / nb as f64;
+    let flow = FlowProfile {
+        height: spec.height,
+        y: (0..nb).map(|k| (k as f64 + 0.5) * dy).collect(),
+        gamma_dot: spec.gamma_dot.clone(),
+        temperature: spec.temperature.clone(),
+    };
+    let mixture = Mixture {
+        d_small: spec.d_small,
+        d_large: spec.d_large,
+    };
+    let problem = Problem::well_mixed(mixture, flow, spec.c_mean);
+    let opts = SolverOptions {
+        cells_per_bin: 10,
+        rtol: 1e-7,
+        atol: 1e-9,
+        ..SolverOptions::default()
+    };
+    let mut times = vec![0.0];
+    times.extend(&spec.times);
+    continuum::solve_bins(model, params, &problem, &times, &opts)
+        .map(|s| s.c)
+        .map_err(|e| FitError::Model(format!("synthesising {}: {e}", spec.name)))
+}
+
+/// A dataset of the model's profiles with noise (see the module documentation).
+pub fn synthesize(model: &Model, params: &[f64], spec: &SynthSpec) -> Result<Dataset, FitError> {
+    let c = truth(model, params, spec)?;
+    let nb = spec.gamma_dot.len();
+    let dy = spec.height / nb as f64;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.seed);
+    let mut rows = Vec::new();
+    let mut times = vec![0.0];
+    times.extend(&spec.times);
+    for (i, &t) in times.iter().enumerate() {
+        for k in 0..nb {
+            let noise = if i == 0 {
+                0.0
+            } else {
+                spec.noise_sigma * normal(&mut rng)
+            };
+            rows.push(Row {
+                t,
+                y: (k as f64 + 0.5) * dy,
+                c: c[i][k] + noise,
+                c_err: spec.noise_sigma,
+                gamma_dot: spec.gamma_dot[k],
+                temperature: spec.temperature.as_ref().map(|v| v[k]),
+                vx: None,
+                phi: None,
+            });
+        }
+    }
+    let mut prov = toml::Table::new();
+    prov.insert("generator".into(), "fitting::synth".into());
+    prov.insert(
+        "effects".into(),
+        toml::Value::Array(
+            model
+                .effect_names()
+                .into_iter()
+                .map(toml::Value::String)
+                .collect(),
+        ),
+    );
+    prov.insert(
+        "params".into(),
+        toml::Value::Array(params.iter().map(|&p| toml::Value::Float(p)).collect()),
+    );
+    prov.insert("seed".into(), toml::Value::Integer(spec.seed as i64));
+    Ok(Dataset {
+        name: spec.name.clone(),
+        description: format!(
+            "synthetic: continuum model {:?} with noise {}",
+            model.effect_names(),
+            spec.noise_sigma
+        ),
+        d_small: spec.d_small,
+        d_large: spec.d_large,
+        c_mean: spec.c_mean,
+        height: spec.height,
+        rows,
+        provenance: Some(prov),
+    })
+}

@@ -1,0 +1,42 @@
+//! Results do not depend on the thread count: candidates and starts run in parallel, and are
+//! collected in a fixed order.
+
+use continuum::Model;
+use fitting::synth::{SynthSpec, synthesize};
+use fitting::{DiagnoseOptions, diagnose};
+
+fn spec(name: &str, seed: u64) -> SynthSpec {
+    SynthSpec {
+        name: name.into(),
+        d_small: 0.002,
+        d_large: 0.004,
+        c_mean: 0.5,
+        height: 0.03,
+        gamma_dot: vec![20.0; 20],
+        temperature: None,
+        times: (1..=12).map(|i| 20.0 * i as f64).collect(),
+        noise_sigma: 0.015,
+        seed,
+    }
+}
+
+#[test]
+fn diagnosis_does_not_depend_on_the_thread_count() {
+    let ds = synthesize(
+        &Model::from_names(&["saturation"]).unwrap(),
+        &[2.0],
+        &spec("syn-threads", 9),
+    )
+    .unwrap();
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let d = diagnose(&ds, &Model::linear(), &DiagnoseOptions::default()).unwrap();
+                serde_json::to_string(&d.to_json()).unwrap()
+            })
+    };
+    assert_eq!(run(1), run(3));
+}
