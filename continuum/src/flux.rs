@@ -63,7 +63,7 @@ pub(crate) enum FluxFailure {
 
 /// The discretised model: grid, face sites, effects with their parameters, and the face
 /// fluxes with their derivatives for the latest state.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub(crate) struct Discretisation {
     /// Number of cells.
     pub n: usize,
@@ -97,6 +97,9 @@ pub(crate) struct Discretisation {
     f_off: Vec<f64>,
     /// Flux evaluations performed.
     pub evaluations: usize,
+    /// Reciprocal capacity per cell: `dc_i/dt = inv_cap_i (F_{i-1/2} - F_{i+1/2}) / h`
+    /// (`1/v_x` when marching along a chute); `None` for 1.
+    pub inv_cap: Option<Vec<f64>>,
 }
 
 impl Discretisation {
@@ -133,6 +136,7 @@ impl Discretisation {
             a_r: vec![0.0; nf],
             f_off: vec![0.0; nf],
             evaluations: 0,
+            inv_cap: None,
         }
     }
 
@@ -210,13 +214,18 @@ impl Discretisation {
             let above = if i + 1 < n { self.flux[i] } else { 0.0 };
             *o = (below - above) * inv_h;
         }
+        if let Some(w) = &self.inv_cap {
+            for (o, &wi) in out.iter_mut().zip(w) {
+                *o *= wi;
+            }
+        }
     }
 
     /// Fills `mat` with `I - theta J` (J = d rate / d c) from the latest evaluation.
     pub fn newton_matrix(&self, theta: f64, mat: &mut crate::tridiag::Tridiag) {
         let n = self.n;
-        let s = theta / self.h;
         for i in 0..n {
+            let s = theta / self.h * self.inv_cap.as_ref().map_or(1.0, |w| w[i]);
             let mut diag = 1.0;
             if i > 0 {
                 // d rate_i / d c_{i-1} = a_l[i-1]/h ; d rate_i / d c_i gets + a_r[i-1]/h

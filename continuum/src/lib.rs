@@ -9,6 +9,12 @@
 //!   library effects.
 //! - [`solve`]: the 1D transient solver [`solve_bins`] (TR-BDF2 + Newton, exponentially
 //!   fitted finite volumes) and [`solve_steady`].
+//! - [`theory`]: closed-form `t_S`, `f_crit` (eq. 4.8), `L_crit` (eq. 4.9) and the tumbler
+//!   relations (eqs. 3.1-3.6).
+//! - [`chute`]: the steady 2D chute, `c(x, y)` marched from a mixed inflow, and `L_crit`
+//!   from the model.
+//! - [`periodic`]: periodic flow inversion and the frequency that suppresses segregation.
+//! - [`measure`]: segregation measures (intensity of segregation, RSD).
 //!
 //! ```
 //! use continuum::{FlowProfile, Mixture, Model, Problem, SolverOptions, solve_bins};
@@ -21,14 +27,19 @@
 //! assert!(sol.c[2][0] > 0.99 && sol.c[2][19] < 1e-3); // small particles at the base
 //! ```
 
+pub mod chute;
 pub mod effect;
 pub mod flux;
+pub mod measure;
 pub mod model;
+pub mod periodic;
 pub mod solve;
+pub mod theory;
 pub mod tridiag;
 
 pub use effect::{Effect, FaceTerms, Site};
 pub use flux::FluxScheme;
+pub use measure::SegregationMeasure;
 pub use model::{
     FlowProfile, Mixture, Model, ModelError, ParamSpec, library_effect, library_effect_names,
 };

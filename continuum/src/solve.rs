@@ -872,6 +872,19 @@ impl Integrator {
         }
     }
 
+    /// Replaces the state at the current time (a discontinuous change such as a flow
+    /// inversion): the rate is re-evaluated and the step size chosen afresh.
+    pub fn reset_state(&mut self, c: &[f64]) -> Result<(), SolveError> {
+        self.c.copy_from_slice(c);
+        let t = self.t;
+        let (c, f) = (&self.c, &mut self.f);
+        self.st.rate_of(c, f).map_err(|e| flux_error(e, t))?;
+        if self.fixed.is_none() {
+            self.h = self.initial_step()?;
+        }
+        Ok(())
+    }
+
     /// Integrates to `t_out`, landing on it exactly.
     pub fn advance_to(&mut self, t_out: f64) -> Result<(), SolveError> {
         let scale = t_out.abs().max(1e-300);
@@ -957,7 +970,7 @@ fn check_times(times: &[f64]) -> Result<(), SolveError> {
 }
 
 /// Cell values from bin averages: each bin's value in each of its cells.
-fn cells_from_bins(bins: &[f64], k: usize) -> Vec<f64> {
+pub(crate) fn cells_from_bins(bins: &[f64], k: usize) -> Vec<f64> {
     bins.iter()
         .flat_map(|&v| std::iter::repeat_n(v, k))
         .collect()
@@ -1066,16 +1079,32 @@ pub fn solve_steady(
     opts: &SolverOptions,
 ) -> Result<SteadySolution, SolveError> {
     let disc = discretise(model, params, problem, opts)?;
+    let k = opts.cells_per_bin;
+    let c0 = cells_from_bins(&problem.c_initial, k);
+    steady_from(disc, c0, problem.flow.height, k, opts)
+}
+
+/// Pseudo-transient continuation to the steady state of `disc` from the cells `c0` (see
+/// [`solve_steady`]); with a capacity (`inv_cap`) the conserved quantity is weighted by it.
+pub(crate) fn steady_from(
+    disc: Discretisation,
+    mut c: Vec<f64>,
+    big_h: f64,
+    k: usize,
+    opts: &SolverOptions,
+) -> Result<SteadySolution, SolveError> {
     let n = disc.n;
     let hcell = disc.h;
-    let k = opts.cells_per_bin;
-    let mut c = cells_from_bins(&problem.c_initial, k);
     let mut st = Stepper::new(disc, opts);
     // Relaxation-time scale: the faster of diffusion across the layer and drift across it.
-    let big_h = problem.flow.height;
     let d0 = st.disc.d0;
     let w = st.disc.w0 * st.disc.beta.abs().max(1.0);
-    let tau = (big_h * big_h / d0).min(big_h / w);
+    let cap = st
+        .disc
+        .inv_cap
+        .as_ref()
+        .map_or(1.0, |v| v.iter().fold(0.0f64, |a, &b| a.max(1.0 / b)));
+    let tau = cap * (big_h * big_h / d0).min(big_h / w);
     let mut dt = 1e-3 * tau;
     let dt_max = 1e12 * tau;
     let mut prev = c.clone();
