@@ -364,3 +364,41 @@ fn bad_spec_and_snapshot_are_rejected_with_the_field_named() {
     let e = profile(&bad, &ProfileSpec::new(Axis::Z, 0.0, 0.01, 4)).unwrap_err();
     assert!(e.to_string().contains("species"), "{e}");
 }
+
+#[test]
+fn strips_pool_back_to_the_whole_cell_profile() {
+    use dem::fields::{average_blocks, profile_strips};
+    let a = 0.002;
+    let n = 8;
+    let l = n as f64 * a;
+    let mut s = snapshot(
+        cubic(n, a, 0.0),
+        a / 2.0,
+        [0.0; 3],
+        [l; 3],
+        [true, true, false],
+    );
+    for i in 0..s.len() {
+        let p = s.position[i];
+        s.species[i] = u32::from(p[0] > 0.5 * l && p[2] > 0.5 * l);
+        s.velocity[i] = [10.0 * p[2] + p[0], 0.0, 0.0];
+    }
+    let mut spec = ProfileSpec::new(Axis::Z, 0.0, l, 4);
+    spec.small_species = vec![0];
+    let whole = profile(&s, &spec).unwrap();
+    let strips = profile_strips(&s, &spec, Axis::X, 4).unwrap();
+    assert_eq!(strips.len(), 4);
+    let blocks: Vec<Vec<_>> = strips.into_iter().map(|p| vec![p]).collect();
+    let avg = average_blocks(&blocks).unwrap();
+    let c = whole.concentration();
+    for b in 0..4 {
+        assert!((avg.solid_fraction[b].mean - whole.solid_fraction[b]).abs() < 1e-12);
+        assert!((avg.concentration[b].mean - c[b]).abs() < 1e-12);
+        assert!((avg.velocity[b][0].mean - whole.velocity[b][0]).abs() < 1e-12);
+    }
+    // Lower half: all small in every strip (zero error); upper half: strips x < l/2 all small,
+    // x > l/2 all large: block values 1, 1, 0, 0 -> SE = sqrt(1 / 12).
+    assert_eq!(avg.concentration[0].err, 0.0);
+    assert!((avg.concentration[3].err - (1.0f64 / 12.0).sqrt()).abs() < 1e-12);
+    assert!(profile_strips(&s, &spec, Axis::Z, 4).is_err());
+}

@@ -1,21 +1,267 @@
-//! `segflow coarse-grain`: particle files to a dataset of depth profiles.
+//! `segflow coarse-grain DUMP... --out DIR`: LAMMPS/LIGGGHTS `dump custom` files to a dataset
+//! of depth profiles (`dataset.toml` + `profiles.csv`) that `segflow fit` reads.
+//!
+//! The method (base, flowing-layer height, windows, block errors) is described in
+//! [`crate::dataset`]; the coarse-graining in [`dem::fields`].
 
-use super::NotBuilt;
+use super::UsageError;
+use super::output::{print_json, table};
+use crate::dataset::{DatasetOptions, dataset_from_snapshots};
+use anyhow::Context;
 use clap::Args;
+use dem::fields::{Axis, Kernel, Snapshot};
+use dem::io::dump::{ImportOptions, read_series};
+use std::path::PathBuf;
 
 /// Arguments of `segflow coarse-grain`.
 #[derive(Debug, Args)]
+#[command(after_help = "\
+Example (the LIGGGHTS sample of this repository):
+  segflow coarse-grain tests/data/liggghts_dump/flow_*.dump --axis z --bins 20 \\
+      --small-type 1 --wall-types 3 --timestep-size 1.3e-5 --out my-dataset
+
+Times: ITEM: TIME where the dump has it, else timestep x --timestep-size, minus --t0.
+y = 0 is the mean top of the wall particles below the flow (the rough base), or the box
+bottom without walls; the layer depth is where the flowing solid fraction falls to half its
+bulk value (override with --base / --height). Errors: block averages over the snapshots of a
+window (--window, --blocks), or over --strips strips along the flow for single snapshots;
+c_err is floored at --c-err-floor where bins are pure.")]
 pub struct CoarseGrainArgs {
-    /// Arguments (this subcommand is not built yet).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    /// Dump files (`dump custom` text); a `*` in a file name matches a numbered series.
+    /// Snapshots are sorted by timestep.
+    #[arg(required = true, value_name = "DUMP")]
+    pub dumps: Vec<PathBuf>,
+    /// Output folder of the dataset (created if needed).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Profile axis, normal to the base.
+    #[arg(long, default_value = "z", value_parser = parse_axis)]
+    pub axis: Axis,
+    /// Streamwise axis (shear rate d v / d y of this component).
+    #[arg(long, default_value = "x", value_parser = parse_axis)]
+    pub flow_axis: Axis,
+    /// Number of equal bins tiling the flowing layer [0, H] (1..=10000).
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub bins: u32,
+    /// Atom type(s) of the small species (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    pub small_type: Vec<u32>,
+    /// Atom types of wall particles (frozen base, walls), comma-separated; they count in the
+    /// solid fraction `phi` only, never in c, velocities or temperature.
+    #[arg(long, value_delimiter = ',')]
+    pub wall_types: Vec<u32>,
+    /// Time-step size dt [s], for t = timestep x dt (needed unless the dump has ITEM: TIME).
+    #[arg(long, value_name = "SECONDS")]
+    pub timestep_size: Option<f64>,
+    /// Time subtracted from every snapshot time [s] (t = 0 at the start of the flow).
+    #[arg(long, default_value_t = 0.0, value_name = "SECONDS")]
+    pub t0: f64,
+    /// Window duration [s]: snapshots within this time of a window's first snapshot are
+    /// averaged into one profile time. Default: every snapshot is its own profile time.
+    #[arg(long, value_name = "SECONDS")]
+    pub window: Option<f64>,
+    /// Time blocks per window for the standard errors (default: one per snapshot, at most 10).
+    #[arg(long)]
+    pub blocks: Option<usize>,
+    /// Strips along the flow axis for spatial block errors of single-snapshot windows (>= 2).
+    #[arg(long, default_value_t = 4)]
+    pub strips: usize,
+    /// Coarse-graining kernel: `exact` (sphere-slab volumes) or `gaussian` (needs --width).
+    #[arg(long, default_value = "exact", value_parser = ["exact", "gaussian"])]
+    pub kernel: String,
+    /// Gaussian kernel width (standard deviation) [m], cut off at 3 widths.
+    #[arg(long, value_name = "METRES")]
+    pub width: Option<f64>,
+    /// Base height y = 0 in box coordinates [m] (default: top of the wall particles below the flow).
+    #[arg(long, value_name = "METRES")]
+    pub base: Option<f64>,
+    /// Flowing-layer depth H [m] (default: where the solid fraction falls to half its bulk value).
+    #[arg(long, value_name = "METRES")]
+    pub height: Option<f64>,
+    /// Minimum c_err (block errors are zero in pure bins; the format needs c_err > 0).
+    #[arg(long, default_value_t = 0.005)]
+    pub c_err_floor: f64,
+    /// Dataset name (default: the output folder's name).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Also write the snapshots as VTK files (`particles_NNNNNN.vtp` + `particles.pvd`) here.
+    #[arg(long, value_name = "DIR")]
+    pub vtk: Option<PathBuf>,
+    /// Print one JSON document instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_axis(s: &str) -> Result<Axis, String> {
+    s.parse()
 }
 
 /// Runs `segflow coarse-grain`.
-pub fn run(_args: CoarseGrainArgs) -> anyhow::Result<()> {
-    Err(NotBuilt {
-        what: "coarse-grain",
-        detail: "needs the dump importer and coarse-graining",
+pub fn run(args: CoarseGrainArgs) -> anyhow::Result<()> {
+    let kernel = match (args.kernel.as_str(), args.width) {
+        ("exact", None) => Kernel::Exact,
+        ("exact", Some(_)) => {
+            return Err(UsageError("--width applies to --kernel gaussian only".into()).into());
+        }
+        ("gaussian", Some(w)) if w > 0.0 && w.is_finite() => Kernel::Gaussian { width: w },
+        ("gaussian", Some(w)) => {
+            return Err(UsageError(format!("--width {w} is out of range (allowed: > 0 m)")).into());
+        }
+        _ => return Err(UsageError("--kernel gaussian needs --width METRES".into()).into()),
+    };
+    if let Some(dt) = args.timestep_size
+        && !(dt > 0.0 && dt.is_finite())
+    {
+        return Err(UsageError(format!(
+            "--timestep-size {dt} is out of range (allowed: > 0 s)"
+        ))
+        .into());
     }
-    .into())
+    if args.strips < 2 {
+        return Err(UsageError(format!(
+            "--strips {} is out of range (allowed: >= 2)",
+            args.strips
+        ))
+        .into());
+    }
+    if !(args.c_err_floor > 0.0 && args.c_err_floor.is_finite()) {
+        return Err(UsageError(format!(
+            "--c-err-floor {} is out of range (allowed: > 0)",
+            args.c_err_floor
+        ))
+        .into());
+    }
+    if args.axis == args.flow_axis {
+        return Err(UsageError("--axis and --flow-axis must differ".into()).into());
+    }
+    if args.small_type.contains(&0) || args.wall_types.contains(&0) {
+        return Err(UsageError("atom types start at 1".into()).into());
+    }
+    if let Some(t) = args.small_type.iter().find(|t| args.wall_types.contains(t)) {
+        return Err(UsageError(format!("type {t} is both --small-type and --wall-types")).into());
+    }
+    let frames = read_series(&args.dumps).context("reading the dump files")?;
+    let import = ImportOptions {
+        wall_types: args.wall_types.clone(),
+        timestep_size: args.timestep_size,
+        time_offset: 0.0,
+    };
+    let snaps: Vec<Snapshot> = frames
+        .iter()
+        .map(|f| f.to_snapshot(&import))
+        .collect::<Result<_, _>>()
+        .context("converting dump snapshots")?;
+    if let Some(dir) = &args.vtk {
+        let mut series = dem::io::vtk::VtkSeries::new(dir, "particles")?;
+        for s in &snaps {
+            series.write_step(s)?;
+        }
+    }
+    let name = args.name.clone().unwrap_or_else(|| {
+        args.out
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "dem".into())
+    });
+    let opts = DatasetOptions {
+        name,
+        description: format!(
+            "Depth profiles coarse-grained from {} dump snapshot(s) (timesteps {}..{})",
+            frames.len(),
+            frames.first().map_or(0, |f| f.timestep),
+            frames.last().map_or(0, |f| f.timestep)
+        ),
+        axis: args.axis,
+        flow_axis: args.flow_axis,
+        bins: args.bins as usize,
+        kernel,
+        small_species: args.small_type.iter().map(|t| t - 1).collect(),
+        window: args.window,
+        blocks: args.blocks,
+        strips: args.strips,
+        c_err_floor: args.c_err_floor,
+        base: args.base,
+        height: args.height,
+        time_offset: args.t0,
+    };
+    let conv = dataset_from_snapshots(&snaps, &opts).context("building the dataset")?;
+    conv.dataset
+        .write(&args.out)
+        .with_context(|| format!("writing the dataset to {}", args.out.display()))?;
+    let ds = &conv.dataset;
+    let times: Vec<f64> = conv.profiles.iter().map(|p| p.time - args.t0).collect();
+    if args.json {
+        return print_json(&serde_json::json!({
+            "out": args.out.display().to_string(),
+            "snapshots": snaps.len(),
+            "profile_times": times,
+            "bins": args.bins,
+            "base": conv.geometry.base,
+            "height": conv.geometry.height,
+            "phi_bulk": conv.geometry.phi_bulk,
+            "d_small": ds.d_small,
+            "d_large": ds.d_large,
+            "c_mean": ds.c_mean,
+            "rows": ds.rows.len(),
+            "dropped_columns": conv.dropped_columns,
+            "c_err_floored_rows": conv.floored,
+            "spatial_block_errors": conv.spatial_blocks,
+        }));
+    }
+    let rows = vec![
+        vec!["quantity".into(), "value".into()],
+        vec!["snapshots".into(), snaps.len().to_string()],
+        vec![
+            "profile times [s]".into(),
+            times
+                .iter()
+                .map(|t| format!("{t:.6}"))
+                .collect::<Vec<_>>()
+                .join(" "),
+        ],
+        vec![
+            "base (y = 0) [m]".into(),
+            format!("{:.6}", conv.geometry.base),
+        ],
+        vec![
+            "layer depth H [m]".into(),
+            format!("{:.6}", conv.geometry.height),
+        ],
+        vec![
+            "bulk solid fraction".into(),
+            format!("{:.4}", conv.geometry.phi_bulk),
+        ],
+        vec![
+            "d_small, d_large [m]".into(),
+            format!("{}, {}", ds.d_small, ds.d_large),
+        ],
+        vec!["c_mean".into(), format!("{:.4}", ds.c_mean)],
+        vec!["rows".into(), ds.rows.len().to_string()],
+        vec![
+            "errors".into(),
+            if conv.spatial_blocks {
+                format!(
+                    "spatial blocks ({} strips along {})",
+                    args.strips, args.flow_axis
+                )
+            } else {
+                "time blocks".into()
+            },
+        ],
+        vec![
+            "rows with c_err at the floor".into(),
+            conv.floored.to_string(),
+        ],
+        vec![
+            "columns left out".into(),
+            if conv.dropped_columns.is_empty() {
+                "none".into()
+            } else {
+                conv.dropped_columns.join(", ")
+            },
+        ],
+    ];
+    print!("{}", table(&rows));
+    println!("wrote {}", args.out.join("dataset.toml").display());
+    Ok(())
 }

@@ -35,13 +35,13 @@ pub struct Estimate {
 /// A time-averaged depth profile.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AveragedProfile {
-    /// Mean time of the snapshots of the window [s].
+    /// Mean of the distinct snapshot times of the window [s].
     pub time: f64,
     /// Time of the first snapshot [s].
     pub t_first: f64,
     /// Time of the last snapshot [s].
     pub t_last: f64,
-    /// Number of snapshots averaged.
+    /// Number of distinct snapshot times averaged.
     pub snapshots: usize,
     /// Number of blocks used for the errors.
     pub blocks: usize,
@@ -187,20 +187,38 @@ pub fn block_ranges(n: usize, k: usize) -> Vec<std::ops::Range<usize>> {
     out
 }
 
-/// Averages the profiles of one window (time order) with errors from `blocks` blocks.
+/// Averages the profiles of one window (time order) with errors from `blocks` contiguous
+/// blocks of snapshots.
 ///
 /// Errors: no profile, `blocks` of 0 or more than the number of profiles, profiles with
 /// different bins.
 pub fn average(profiles: &[Profile], blocks: usize) -> Result<AveragedProfile> {
-    let first = profiles
-        .first()
-        .ok_or_else(|| FieldsError::NotEnoughData("no profile to average".into()))?;
-    if blocks == 0 || blocks > profiles.len() {
+    if blocks == 0 || blocks > profiles.len().max(1) {
         return Err(FieldsError::OutOfRange {
             field: "blocks",
             value: blocks.to_string(),
             allowed: "1 ..= number of snapshots in the window",
         });
+    }
+    let groups: Vec<Vec<Profile>> = block_ranges(profiles.len(), blocks)
+        .into_iter()
+        .map(|r| profiles[r].to_vec())
+        .collect();
+    average_blocks(&groups)
+}
+
+/// Averages profiles given already cut into blocks: the estimate pools every profile of every
+/// block, the error comes from the spread of the block values (see the module docs). With
+/// blocks made of spatial strips ([`profile_strips`](super::profile_strips)), each block
+/// holding one strip over all snapshots of a window, the error is a spatial block error;
+/// the strips have equal areas, so pooling them gives the whole-cell estimate.
+pub fn average_blocks(blocks: &[Vec<Profile>]) -> Result<AveragedProfile> {
+    let profiles: Vec<Profile> = blocks.iter().flatten().cloned().collect();
+    let first = profiles
+        .first()
+        .ok_or_else(|| FieldsError::NotEnoughData("no profile to average".into()))?;
+    if blocks.iter().any(Vec::is_empty) {
+        return Err(FieldsError::NotEnoughData("an empty block".into()));
     }
     for p in &profiles[1..] {
         same_bins(first, p)?;
@@ -210,11 +228,8 @@ pub fn average(profiles: &[Profile], blocks: usize) -> Result<AveragedProfile> {
         .map(|p| p.species_fraction.len())
         .max()
         .unwrap_or(1);
-    let all = pool(profiles, n_species);
-    let parts: Vec<Pooled> = block_ranges(profiles.len(), blocks)
-        .into_iter()
-        .map(|r| pool(&profiles[r], n_species))
-        .collect();
+    let all = pool(&profiles, n_species);
+    let parts: Vec<Pooled> = blocks.iter().map(|b| pool(b, n_species)).collect();
     let n = first.bins();
     let est = |sel: &dyn Fn(&Pooled, usize) -> f64| -> Vec<Estimate> {
         (0..n)
@@ -231,12 +246,14 @@ pub fn average(profiles: &[Profile], blocks: usize) -> Result<AveragedProfile> {
         let cs: Vec<Vec<Estimate>> = (0..3).map(|c| est(&|p, b| sel(p, b, c))).collect();
         (0..n).map(|b| [cs[0][b], cs[1][b], cs[2][b]]).collect()
     };
-    let times: Vec<f64> = profiles.iter().map(|p| p.time).collect();
+    let mut times: Vec<f64> = profiles.iter().map(|p| p.time).collect();
+    times.sort_by(f64::total_cmp);
+    times.dedup();
     Ok(AveragedProfile {
         time: times.iter().sum::<f64>() / times.len() as f64,
         t_first: times[0],
         t_last: times[times.len() - 1],
-        snapshots: profiles.len(),
+        snapshots: times.len(),
         blocks: parts.len(),
         axis: first.axis,
         flow_axis: first.flow_axis,

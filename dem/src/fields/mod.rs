@@ -39,10 +39,11 @@ mod profile;
 mod snapshot;
 
 pub use average::{
-    AveragedProfile, Estimate, average, block_ranges, block_standard_error, default_blocks,
+    AveragedProfile, Estimate, average, average_blocks, block_ranges, block_standard_error,
+    default_blocks,
 };
 pub use error::{FieldsError, Result};
 pub use field2d::{Field2d, Field2dSpec, field2d};
 pub use geometry::{Axis, sphere_column_volume, sphere_slab_volume, sphere_volume_below};
-pub use profile::{Kernel, Profile, ProfileSpec, derivative, profile};
+pub use profile::{Kernel, Profile, ProfileSpec, derivative, profile, profile_strips};
 pub use snapshot::Snapshot;

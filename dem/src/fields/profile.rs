@@ -428,13 +428,55 @@ impl Interp {
 /// Errors: an invalid spec ([`ProfileSpec::validate`]) or snapshot
 /// ([`Snapshot::validate`]).
 pub fn profile(snap: &Snapshot, spec: &ProfileSpec) -> Result<Profile> {
+    profile_impl(snap, spec, |_| true, 1.0)
+}
+
+/// Coarse-grains one snapshot into `strips` profiles, one per equal strip of the box along
+/// `strip_axis` (a particle belongs to the strip holding its centre, wrapped into the box;
+/// each strip's cross-section is the box cross-section divided by `strips`). Used for spatial
+/// block errors when a window has a single snapshot: along a homogeneous (periodic) direction
+/// the strips are nearly independent samples of the same profile.
+pub fn profile_strips(
+    snap: &Snapshot,
+    spec: &ProfileSpec,
+    strip_axis: Axis,
+    strips: usize,
+) -> Result<Vec<Profile>> {
+    if strips == 0 {
+        return Err(out_of_range("strips", 0, ">= 1"));
+    }
+    if strip_axis == spec.axis {
+        return Err(out_of_range(
+            "strip axis",
+            strip_axis,
+            "an axis other than the profile axis",
+        ));
+    }
+    let k = strip_axis.index();
+    let lo = snap.box_lo[k];
+    let len = snap.box_length(strip_axis);
+    let strip_of = |i: usize| -> usize {
+        let x = snap.coordinate(i, strip_axis);
+        (((x - lo) / len * strips as f64).floor().max(0.0) as usize).min(strips - 1)
+    };
+    (0..strips)
+        .map(|j| profile_impl(snap, spec, |i| strip_of(i) == j, strips as f64))
+        .collect()
+}
+
+fn profile_impl(
+    snap: &Snapshot,
+    spec: &ProfileSpec,
+    keep: impl Fn(usize) -> bool,
+    area_divisor: f64,
+) -> Result<Profile> {
     spec.validate()?;
     snap.validate()?;
     let axis = spec.axis;
     let n = spec.bins;
     let h = spec.bin_width();
     let [o1, o2] = axis.others();
-    let area = snap.box_length(o1) * snap.box_length(o2);
+    let area = snap.box_length(o1) * snap.box_length(o2) / area_divisor;
     let periodic = range_is_periodic(snap, axis, spec.lo, spec.hi);
     let binner = Binner {
         lo: spec.lo,
@@ -456,7 +498,7 @@ pub fn profile(snap: &Snapshot, spec: &ProfileSpec) -> Result<Profile> {
     let mut mass = vec![0.0; n];
     let mut mom = vec![[0.0; 3]; n];
     let k = axis.index();
-    for i in 0..snap.len() {
+    for i in (0..snap.len()).filter(|&i| keep(i)) {
         let s = snap.position[i][k];
         let r = snap.radius[i];
         let vol = snap.volume(i);
@@ -494,7 +536,7 @@ pub fn profile(snap: &Snapshot, spec: &ProfileSpec) -> Result<Profile> {
     let interp = Interp::new(&centres, &velocity, periodic, binner.len);
     let mut s1 = vec![[0.0; 3]; n];
     let mut s2 = vec![[0.0; 3]; n];
-    for i in 0..snap.len() {
+    for i in (0..snap.len()).filter(|&i| keep(i)) {
         if snap.is_wall[i] {
             continue;
         }
