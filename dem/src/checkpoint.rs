@@ -447,16 +447,20 @@ impl System {
         let mut pairs = Vec::with_capacity(nm * nm);
         for _ in 0..nm * nm {
             let f: Vec<f64> = (0..8).map(|_| r.f64()).collect::<Result<_>>()?;
-            pairs.push(PairMaterial {
-                e_star: f[0],
-                g_star: f[1],
-                friction: f[2],
-                rolling_friction: f[3],
-                damping: f[4],
-                restitution: f[5],
-                beta: f[6],
-                yield_pressure: f[7],
-            });
+            pairs.push(
+                PairMaterial {
+                    e_star: f[0],
+                    g_star: f[1],
+                    friction: f[2],
+                    rolling_friction: f[3],
+                    damping: f[4],
+                    restitution: f[5],
+                    beta: f[6],
+                    yield_pressure: f[7],
+                    tangential_damping_ratio: 0.0,
+                }
+                .with_derived(),
+            );
         }
         let motions = r.vec("motions", |r| r.motion())?;
         let planes = r.vec("planes", |r| {

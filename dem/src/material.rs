@@ -161,6 +161,10 @@ pub struct PairMaterial {
     pub beta: f64,
     /// Limiting contact pressure `p_y = 1.6 sigma_y` [Pa] (infinite: never yields).
     pub yield_pressure: f64,
+    /// Derived: `sqrt(S_t / S_n) = sqrt(4 G* / E*)`, the ratio of the tangential to the
+    /// normal Hertz damping coefficient (kept here so the pair loop needs no extra square
+    /// root). Set it with [`PairMaterial::with_derived`] after changing `e_star` or `g_star`.
+    pub tangential_damping_ratio: f64,
 }
 
 impl PairMaterial {
@@ -187,7 +191,16 @@ impl PairMaterial {
             restitution,
             beta: restitution_beta(restitution),
             yield_pressure: YIELD_PRESSURE_FACTOR * a.yield_stress.min(b.yield_stress),
+            tangential_damping_ratio: 0.0,
         }
+        .with_derived()
+    }
+
+    /// Recomputes the derived fields (`beta` from `restitution`, the damping ratio).
+    pub fn with_derived(mut self) -> Self {
+        self.beta = restitution_beta(self.restitution);
+        self.tangential_damping_ratio = (4.0 * self.g_star / self.e_star).sqrt();
+        self
     }
 
     /// Hertz yield force for effective radius `r_star` [m]:
@@ -252,6 +265,7 @@ impl MaterialTable {
     /// Overrides the mixed parameters of the pair (a, b) (both orders), e.g. to give a wall
     /// material a different friction against each particle species.
     pub fn set_pair(&mut self, a: MaterialId, b: MaterialId, p: PairMaterial) {
+        let p = p.with_derived();
         let n = self.materials.len();
         self.pairs[a as usize * n + b as usize] = p;
         self.pairs[b as usize * n + a as usize] = p;
@@ -290,5 +304,43 @@ impl MaterialTable {
 
     pub(crate) fn from_parts(materials: Vec<Material>, pairs: Vec<PairMaterial>) -> Self {
         Self { materials, pairs }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mixing_of_equal_materials() {
+        let m = Material::new(5e6, 0.3, 2500.0);
+        let p = PairMaterial::mix(&m, &m);
+        assert!((p.e_star - 5e6 / (2.0 * 0.91)).abs() < 1e-6);
+        assert!((p.g_star - m.shear_modulus() / (2.0 * 1.7)).abs() < 1e-6);
+        assert_eq!(p.damping, m.damping);
+        assert!((m.damping - 0.0015 * 5e6 / 0.91).abs() < 1e-9);
+        assert_eq!(restitution_beta(1.0), 0.0);
+        let b = restitution_beta(0.5);
+        assert!(
+            (b - 0.5f64.ln() / (0.5f64.ln().powi(2) + std::f64::consts::PI.powi(2)).sqrt()).abs()
+                < 1e-15
+        );
+    }
+
+    #[test]
+    fn yield_force_gives_the_limiting_pressure() {
+        let m = Material::new(5e6, 0.3, 2500.0).with_yield_stress(1e4);
+        let p = PairMaterial::mix(&m, &m);
+        let r = 5e-4;
+        let f = p.yield_force(r);
+        // Hertz maximum pressure p0 = (6 F E*^2 / (pi^3 R*^2))^(1/3)
+        let p0 = (6.0 * f * p.e_star.powi(2) / (std::f64::consts::PI.powi(3) * r * r)).cbrt();
+        assert!((p0 - 1.6e4).abs() < 1e-8 * 1.6e4);
+    }
+
+    #[test]
+    fn invalid_material_is_named() {
+        let e = Material::new(-1.0, 0.3, 2500.0).validate(3).unwrap_err();
+        assert!(e.to_string().contains("material[3].youngs_modulus"), "{e}");
     }
 }

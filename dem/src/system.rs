@@ -477,7 +477,7 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    /// Evaluates pair (i, j); `None` when not in contact (history reset).
+    /// Evaluates pair `p` = (i, j); `None` when not in contact (history reset).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn pair(
@@ -485,6 +485,39 @@ impl Ctx<'_> {
         p: usize,
         i: usize,
         j: usize,
+        vel: &[V3],
+        omega: &[V3],
+        spring: &mut V3,
+        plastic: Option<&mut PlasticMemory>,
+        bad: &mut u64,
+    ) -> Option<ContactForce> {
+        let d = self.pos[i] - self.pos[j] - self.shifts[self.lshift[p] as usize];
+        let (ri, rj) = (self.radius[i], self.radius[j]);
+        let rs = ri + rj;
+        let d2 = d.norm_squared();
+        if d2 >= rs * rs {
+            reset(spring, plastic);
+            return None;
+        }
+        let m_eff = 1.0 / (self.icm[i] + self.icm[j]);
+        let pm = self.materials.pair(self.mat[i], self.mat[j]);
+        Some(self.contact(
+            p, d, d2, ri, rj, m_eff, pm, vel[i], vel[j], omega[i], omega[j], spring, plastic, bad,
+        ))
+    }
+
+    /// The contact law on a pair known to overlap.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn contact(
+        &self,
+        p: usize,
+        d: V3,
+        d2: f64,
+        ri: f64,
+        rj: f64,
+        m_eff: f64,
+        pm: &crate::material::PairMaterial,
         vi: V3,
         vj: V3,
         wi: V3,
@@ -492,34 +525,26 @@ impl Ctx<'_> {
         spring: &mut V3,
         plastic: Option<&mut PlasticMemory>,
         bad: &mut u64,
-    ) -> Option<ContactForce> {
-        let d = self.pos[i] - self.pos[j] - self.shifts[self.lshift[p] as usize];
-        let ri = self.radius[i];
-        let rj = self.radius[j];
-        let rs = ri + rj;
-        let d2 = d.norm_squared();
-        if d2 >= rs * rs {
-            *spring = V3::zeros();
-            if let Some(m) = plastic {
-                *m = PlasticMemory::default();
-            }
-            return None;
-        }
+    ) -> ContactForce {
         let dist = d2.sqrt();
-        let m_eff = 1.0 / (self.icm[i] + self.icm[j]);
         let g = ContactGeometry::new(d, dist, ri, rj, m_eff, vi, vj, wi, wj);
         if g.overlap > self.overlap_limit * ri.min(rj) && (p as u64) < *bad {
             *bad = p as u64;
         }
-        let pm = self.materials.pair(self.mat[i], self.mat[j]);
-        Some(contact::evaluate(
-            self.law,
-            pm,
-            &g,
-            spring,
-            plastic,
-            self.hist_dt,
-        ))
+        contact::evaluate(self.law, pm, &g, spring, plastic, self.hist_dt)
+    }
+}
+
+/// Clears the history of a pair that is not in contact (writes only if needed).
+#[inline(always)]
+fn reset(spring: &mut V3, plastic: Option<&mut PlasticMemory>) {
+    if spring.x != 0.0 || spring.y != 0.0 || spring.z != 0.0 {
+        *spring = V3::zeros();
+    }
+    if let Some(m) = plastic
+        && m.f_max != 0.0
+    {
+        *m = PlasticMemory::default();
     }
 }
 
@@ -935,10 +960,8 @@ impl System {
                             q,
                             i,
                             j,
-                            vel[i],
-                            vel[j],
-                            omega[i],
-                            omega[j],
+                            vel,
+                            omega,
                             &mut spring[q - pair0],
                             pm,
                             &mut rep.bad_pair,
@@ -1188,47 +1211,75 @@ fn pass_b(
     }
     let mut cursor = 0usize;
     let half = 0.5 * ctx.dt;
-    for i in s..rg.end {
+    let end = rg.end;
+    for i in s..end {
         let li = i - s;
         let vi = rg.vel[li];
         let wi = rg.omega[li];
+        let xi = ctx.pos[i];
+        let ri = ctx.radius[i];
+        let icm_i = ctx.icm[i];
+        let mat_i = ctx.mat[i];
+        // contributions of earlier rows and incoming pairs are already in force[li]; adding
+        // the own row in list order keeps the serial summation order
+        let mut fi = rg.force[li];
+        let mut ti = rg.torque[li];
         let p0 = ctx.row_start[i] as usize;
         let p1 = ctx.row_start[i + 1] as usize;
-        for q in p0..p1 {
-            let j = ctx.lj[q] as usize;
-            if j < rg.end {
-                let lj = j - s;
-                let pm = if ctx.plastic {
+        let js = &ctx.lj[p0..p1];
+        let shs = &ctx.lshift[p0..p1];
+        let springs = &mut rg.spring[p0 - rg.pair0..p1 - rg.pair0];
+        for (k, ((&ju, &sh), spring)) in js.iter().zip(shs).zip(springs.iter_mut()).enumerate() {
+            let j = ju as usize;
+            let q = p0 + k;
+            if j < end {
+                let d = xi - ctx.pos[j] - ctx.shifts[sh as usize];
+                let rj = ctx.radius[j];
+                let rs = ri + rj;
+                let d2 = d.norm_squared();
+                let pm_hist = if ctx.plastic {
                     Some(&mut rg.plastic[q - rg.pair0])
                 } else {
                     None
                 };
-                if let Some(cf) = ctx.pair(
+                if d2 >= rs * rs {
+                    reset(spring, pm_hist);
+                    continue;
+                }
+                let lj = j - s;
+                let m_eff = 1.0 / (icm_i + ctx.icm[j]);
+                let pm = ctx.materials.pair(mat_i, ctx.mat[j]);
+                let cf = ctx.contact(
                     q,
-                    i,
-                    j,
+                    d,
+                    d2,
+                    ri,
+                    rj,
+                    m_eff,
+                    pm,
                     vi,
                     rg.vel[lj],
                     wi,
                     rg.omega[lj],
-                    &mut rg.spring[q - rg.pair0],
-                    pm,
+                    spring,
+                    pm_hist,
                     &mut rep.bad_pair,
-                ) {
-                    rg.force[li] += cf.force;
-                    rg.torque[li] += cf.torque_i;
-                    rg.force[lj] -= cf.force;
-                    rg.torque[lj] += cf.torque_j;
-                }
+                );
+                fi += cf.force;
+                ti += cf.torque_i;
+                rg.force[lj] -= cf.force;
+                rg.torque[lj] += cf.torque_j;
             } else {
                 debug_assert_eq!(rg.cross[cursor] as usize, q);
                 if let Some(cf) = &buf[rg.cross0 + cursor] {
-                    rg.force[li] += cf.force;
-                    rg.torque[li] += cf.torque_i;
+                    fi += cf.force;
+                    ti += cf.torque_i;
                 }
                 cursor += 1;
             }
         }
+        rg.force[li] = fi;
+        rg.torque[li] = ti;
         // particle i is complete apart from planes and gravity
         let free = matches!(ctx.kind[i], ParticleKind::Free);
         if free {

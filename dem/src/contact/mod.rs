@@ -167,8 +167,9 @@ pub fn evaluate(
         }
         _ => {
             let kt = 8.0 * pm.g_star * nout.contact_radius;
+            // gamma_t = -2 sqrt(5/6) beta sqrt(S_t m*) = gamma_n sqrt(S_t/S_n) for Hertz
             let gt = if law.tangential_damping {
-                -normal::TWO_SQRT_5_6 * pm.beta * (kt * g.m_eff).sqrt()
+                nout.gamma * pm.tangential_damping_ratio
             } else {
                 0.0
             };

@@ -68,6 +68,8 @@ pub(crate) struct NormalOut {
     pub force: f64,
     /// Contact radius `a = sqrt(R* alpha)` [m].
     pub contact_radius: f64,
+    /// Normal damping coefficient of `hertz_restitution` [kg/s] (0 for the other models).
+    pub gamma: f64,
 }
 
 /// Evaluates the normal force of `model` on contact `g`.
@@ -80,11 +82,13 @@ pub(crate) fn normal_force(
 ) -> NormalOut {
     let alpha = g.overlap;
     let a = (g.r_eff * alpha).sqrt();
+    let mut gamma_n = 0.0;
     let force = match *model {
         NormalModel::HertzRestitution => {
             let kn = (4.0 / 3.0) * pm.e_star * a;
             let sn = 2.0 * pm.e_star * a;
             let gamma = -TWO_SQRT_5_6 * pm.beta * (sn * g.m_eff).sqrt();
+            gamma_n = gamma;
             kn * alpha - gamma * g.normal_velocity
         }
         NormalModel::Elastic => {
@@ -103,6 +107,7 @@ pub(crate) fn normal_force(
     NormalOut {
         force,
         contact_radius: a,
+        gamma: gamma_n,
     }
 }
 
@@ -189,5 +194,100 @@ pub(crate) fn normal_elastic_energy(
             }
             _ => (8.0 / 15.0) * pm.e_star * r_eff.sqrt() * alpha.powf(2.5),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::{Material, PairMaterial};
+    use nalgebra::Vector3;
+
+    fn geom(alpha: f64, vn: f64) -> ContactGeometry {
+        ContactGeometry {
+            normal: Vector3::x(),
+            overlap: alpha,
+            r_eff: 5e-4,
+            m_eff: 5e-6,
+            arm_i: 1e-3,
+            arm_j: 1e-3,
+            normal_velocity: vn,
+            tangential_velocity: Vector3::zeros(),
+            relative_spin: Vector3::zeros(),
+        }
+    }
+
+    /// Without damping the force is minus the derivative of the elastic energy.
+    #[test]
+    fn force_is_energy_derivative() {
+        let m = Material::new(5e6, 0.3, 2500.0).with_damping(0.0);
+        let pm = PairMaterial::mix(&m, &m.with_restitution(1.0));
+        let pm = PairMaterial {
+            restitution: 1.0,
+            ..pm
+        }
+        .with_derived();
+        for model in [
+            NormalModel::Elastic,
+            NormalModel::HertzRestitution,
+            NormalModel::Linear {
+                stiffness: 1e3,
+                tangential_ratio: 2.0 / 7.0,
+            },
+        ] {
+            for alpha in [1e-7, 1e-5, 1e-4] {
+                let h = alpha * 1e-6;
+                let e = |a: f64| normal_elastic_energy(&model, &pm, 5e-4, a, None);
+                let de = (e(alpha + h) - e(alpha - h)) / (2.0 * h);
+                let f = normal_force(&model, &pm, &geom(alpha, 0.0), None).force;
+                assert!(
+                    (f - de).abs() <= 1e-7 * f.abs(),
+                    "{model:?} at {alpha}: F {f} vs dE {de}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn damping_opposes_the_relative_motion() {
+        let m = Material::new(5e6, 0.3, 2500.0);
+        let pm = PairMaterial::mix(&m, &m);
+        for model in [NormalModel::Elastic, NormalModel::HertzRestitution] {
+            let still = normal_force(&model, &pm, &geom(1e-5, 0.0), None).force;
+            let approach = normal_force(&model, &pm, &geom(1e-5, -0.1), None).force;
+            let recede = normal_force(&model, &pm, &geom(1e-5, 0.1), None).force;
+            assert!(approach > still && recede < still, "{model:?}");
+        }
+    }
+
+    #[test]
+    fn plastic_curve_is_continuous_and_remembers() {
+        let m = Material::new(5e6, 0.3, 2500.0).with_yield_stress(2e4);
+        let pm = PairMaterial::mix(&m, &m);
+        let r: f64 = 5e-4;
+        let kn = 4.0 / 3.0 * pm.e_star * r.sqrt();
+        let fy = pm.yield_force(r);
+        let ay = (fy / kn).powf(2.0 / 3.0);
+        let mut mem = PlasticMemory::default();
+        let f = |a: f64, mem: &mut PlasticMemory| plastic_force(&pm, r, a, (r * a).sqrt(), mem);
+        // elastic below yield, no memory of yielding
+        assert!((f(0.5 * ay, &mut mem) - kn * (0.5 * ay).powf(1.5)).abs() < 1e-12 * fy);
+        assert!(!mem.yielded());
+        // continuous at the yield point, and the loading slope k_y = 3/2 F_y/alpha_y
+        let f1 = f(ay * (1.0 + 1e-9), &mut mem);
+        assert!((f1 - fy).abs() < 1e-6 * fy);
+        let f2 = f(2.0 * ay, &mut mem);
+        assert!((f2 - (fy + 1.5 * fy / ay * ay)).abs() < 1e-9 * fy);
+        assert!(mem.yielded() && (mem.f_max - f2).abs() < 1e-12);
+        // unloading starts at F_max and reaches zero at alpha_p > 0
+        let fu = f(2.0 * ay * (1.0 - 1e-12), &mut mem);
+        assert!((fu - f2).abs() < 1e-6 * f2);
+        assert!(mem.alpha_p > 0.0 && mem.alpha_p < 2.0 * ay);
+        assert_eq!(f(0.99 * mem.alpha_p, &mut mem), 0.0);
+        // reloading follows the same curve up to F_max, then plastic loading resumes
+        let back = f(1.5 * ay, &mut mem);
+        assert!(back < fy + 0.75 * fy && back > 0.0);
+        let f3 = f(3.0 * ay, &mut mem);
+        assert!((f3 - (fy + 1.5 * fy / ay * 2.0 * ay)).abs() < 1e-9 * fy);
     }
 }

@@ -194,3 +194,37 @@ impl Grid {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn size_ratio_fourteen_gets_its_own_levels() {
+        let sbox = SimBox::new([0.0; 3], [0.1; 3], [true; 3]);
+        let radius = [5e-4, 5e-4, 7e-3, 7e-3, 5e-4];
+        let g = Grid::new(&sbox, &radius, 2.5e-4);
+        assert_eq!(g.levels.len(), 2);
+        assert_eq!(g.level_of, vec![0, 0, 1, 1, 0]);
+        // small particles live in cells sized for them, not for the 14 mm spheres
+        assert!(g.levels[0].width[0] < 2.0 * (2.0 * 5e-4 + 2.5e-4));
+        assert!(g.levels[1].width[0] >= 2.0 * 7e-3 + 2.5e-4);
+    }
+
+    #[test]
+    fn stencil_dedupes_short_periodic_axes() {
+        let sbox = SimBox::new([0.0; 3], [0.01, 0.004, 0.01], [true, true, false]);
+        let mut g = Grid::new(&sbox, &[1e-3], 1e-4);
+        g.fill(&sbox, &[Vector3::new(0.005, 0.002, 0.0)]);
+        let l = &g.levels[0];
+        assert_eq!(l.dims[1], 1);
+        let mut st = [0u32; 27];
+        let n = l.stencil(&sbox, [0, 0, 0], &mut st);
+        // x: 3 distinct (periodic), y: 1 (single cell), z: 2 (non-periodic edge)
+        assert_eq!(n, 6);
+        let mut v = st[..n].to_vec();
+        v.sort_unstable();
+        v.dedup();
+        assert_eq!(v.len(), n);
+    }
+}

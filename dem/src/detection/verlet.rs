@@ -56,7 +56,39 @@ impl PairList {
     }
 }
 
+/// Minimum-image separation `x_a - x_b`: squared distance and shift index.
+#[inline(always)]
+fn image(pa: &Vector3<f64>, pb: &Vector3<f64>, l: &Vector3<f64>, per: [bool; 3]) -> (f64, u8) {
+    let mut d = pa - pb;
+    let mut idx = 0usize;
+    for k in 0..3 {
+        let mut s = 0i32;
+        if per[k] {
+            if d[k] > 0.5 * l[k] {
+                s = 1;
+            } else if d[k] < -0.5 * l[k] {
+                s = -1;
+            }
+            d[k] -= s as f64 * l[k];
+        }
+        idx = idx * 3 + (s + 1) as usize;
+    }
+    (d.norm_squared(), idx as u8)
+}
+
+/// Pairs as (sort key `i << 32 | j`, shift index).
+type KeyedPairs = Vec<(u64, u8)>;
+
+/// Particles per parallel task of the list build.
+const BUILD_CHUNK: usize = 512;
+
 /// Finds all pairs closer than `R_i + R_j + skin` (wall-wall pairs excluded), sorted by key.
+///
+/// Same-level pairs: the outer loop runs over particles in index order (after the spatial
+/// reordering, that is cell by cell), each scanning the 27 cells around its own for partners
+/// of larger index (cell items are sorted, so the scan starts after `i`); each particle's
+/// partners are sorted, so the concatenation is sorted without a global sort. Cross-level
+/// pairs are found from the smaller particle in the larger level's grid, sorted and merged in.
 pub(crate) fn find_pairs(
     grid: &Grid,
     sbox: &SimBox,
@@ -67,88 +99,99 @@ pub(crate) fn find_pairs(
 ) -> Vec<(u64, u8)> {
     let l = sbox.lengths();
     let per = sbox.periodic;
+    let n = pos.len();
     let is_wall = |k: usize| matches!(kind[k], ParticleKind::Wall { .. });
-    // minimum image: returns (squared distance, shift index) of x_a - x_b
-    let image = |a: usize, b: usize| -> (f64, u8) {
-        let mut d = pos[a] - pos[b];
-        let mut idx = 0usize;
-        for k in 0..3 {
-            let mut s = 0i32;
-            if per[k] {
-                if d[k] > 0.5 * l[k] {
-                    s = 1;
-                } else if d[k] < -0.5 * l[k] {
-                    s = -1;
-                }
-                d[k] -= s as f64 * l[k];
-            }
-            idx = idx * 3 + (s + 1) as usize;
-        }
-        (d.norm_squared(), idx as u8)
-    };
     let n_levels = grid.levels.len();
-    let mut pairs: Vec<(u64, u8)> = Vec::new();
-    for (li, level) in grid.levels.iter().enumerate() {
-        let found: Vec<(u64, u8)> = level
-            .nonempty
-            .par_iter()
-            .flat_map_iter(|&cell| {
-                let mut out = Vec::new();
-                let items = level.cell_items(cell);
-                if items.is_empty() {
-                    return out.into_iter();
+    let chunks: Vec<(KeyedPairs, KeyedPairs)> = (0..n.div_ceil(BUILD_CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut same: Vec<(u64, u8)> = Vec::with_capacity(BUILD_CHUNK * 8);
+            let mut cross: Vec<(u64, u8)> = Vec::new();
+            let mut row: Vec<(u32, u8)> = Vec::with_capacity(32);
+            let mut st = [0u32; 27];
+            let mut ns = 0usize;
+            let mut last_cell = (usize::MAX, usize::MAX);
+            for i in c * BUILD_CHUNK..((c + 1) * BUILD_CHUNK).min(n) {
+                let li = grid.level_of[i] as usize;
+                let level = &grid.levels[li];
+                let cc = level.coords(sbox, &pos[i]);
+                let cell = (li, level.linear(cc));
+                if cell != last_cell {
+                    ns = level.stencil(sbox, cc, &mut st);
+                    last_cell = cell;
                 }
-                let c0 = level.coords(sbox, &pos[items[0] as usize]);
-                let mut st = [0u32; 27];
-                let ns = level.stencil(sbox, c0, &mut st);
-                for &iu in items {
-                    let i = iu as usize;
-                    let wi = is_wall(i);
-                    let ri = radius[i] + skin;
-                    for &nc in &st[..ns] {
-                        for &ju in level.cell_items(nc) {
+                let wi = is_wall(i);
+                let ri = radius[i] + skin;
+                let xi = pos[i];
+                row.clear();
+                for &nc in &st[..ns] {
+                    let items = level.cell_items(nc);
+                    let from = items.partition_point(|&j| j as usize <= i);
+                    for &ju in &items[from..] {
+                        let j = ju as usize;
+                        if wi && is_wall(j) {
+                            continue;
+                        }
+                        let (d2, s) = image(&xi, &pos[j], &l, per);
+                        let cut = ri + radius[j];
+                        if d2 < cut * cut {
+                            row.push((ju, s));
+                        }
+                    }
+                }
+                row.sort_unstable_by_key(|e| e.0);
+                same.extend(row.iter().map(|&(j, s)| (((i as u64) << 32) | j as u64, s)));
+                // partners in larger levels
+                for big in &grid.levels[li + 1..n_levels] {
+                    let cb = big.coords(sbox, &xi);
+                    let mut sb = [0u32; 27];
+                    let nb = big.stencil(sbox, cb, &mut sb);
+                    for &bc in &sb[..nb] {
+                        for &ju in big.cell_items(bc) {
                             let j = ju as usize;
-                            if j <= i || (wi && is_wall(j)) {
+                            if wi && is_wall(j) {
                                 continue;
                             }
-                            let (d2, s) = image(i, j);
+                            let (d2, s) = image(&xi, &pos[j], &l, per);
                             let cut = ri + radius[j];
                             if d2 < cut * cut {
-                                out.push((((i as u64) << 32) | j as u64, s));
-                            }
-                        }
-                    }
-                    // partners in larger levels
-                    for big in &grid.levels[li + 1..n_levels] {
-                        let cb = big.coords(sbox, &pos[i]);
-                        let mut sb = [0u32; 27];
-                        let nb = big.stencil(sbox, cb, &mut sb);
-                        for &bc in &sb[..nb] {
-                            for &ju in big.cell_items(bc) {
-                                let j = ju as usize;
-                                if wi && is_wall(j) {
-                                    continue;
-                                }
-                                let (d2, s) = image(i, j);
-                                let cut = ri + radius[j];
-                                if d2 < cut * cut {
-                                    if i < j {
-                                        out.push((((i as u64) << 32) | j as u64, s));
-                                    } else {
-                                        out.push((((j as u64) << 32) | i as u64, 26 - s));
-                                    }
+                                if i < j {
+                                    cross.push((((i as u64) << 32) | j as u64, s));
+                                } else {
+                                    cross.push((((j as u64) << 32) | i as u64, 26 - s));
                                 }
                             }
                         }
                     }
                 }
-                out.into_iter()
-            })
-            .collect();
-        pairs.extend(found);
+            }
+            (same, cross)
+        })
+        .collect();
+    let total: usize = chunks.iter().map(|c| c.0.len()).sum();
+    let mut same = Vec::with_capacity(total);
+    let mut cross = Vec::new();
+    for (a, b) in chunks {
+        same.extend(a);
+        cross.extend(b);
     }
-    pairs.par_sort_unstable_by_key(|p| p.0);
-    pairs
+    if cross.is_empty() {
+        return same;
+    }
+    cross.par_sort_unstable_by_key(|p| p.0);
+    // merge the two sorted lists (keys are unique: a pair is same-level or cross-level)
+    let mut out = Vec::with_capacity(same.len() + cross.len());
+    let (mut a, mut b) = (0, 0);
+    while a < same.len() || b < cross.len() {
+        if b == cross.len() || (a < same.len() && same[a].0 < cross[b].0) {
+            out.push(same[a]);
+            a += 1;
+        } else {
+            out.push(cross[b]);
+            b += 1;
+        }
+    }
+    out
 }
 
 /// Builds the new list from sorted `pairs`, carrying over the histories of `old` (whose
