@@ -108,7 +108,7 @@ fn out_of_range_values_exit_2_with_the_allowed_range() {
 }
 
 #[test]
-fn s_curve_and_readings_run_and_dem_is_not_built_yet() {
+fn s_curve_and_readings_run_and_bad_dem_values_exit_2() {
     let out = segflow(&[
         "pegs", "s-curve", "--points", "4", "--trials", "500", "--json",
     ]);
@@ -137,8 +137,47 @@ fn s_curve_and_readings_run_and_dem_is_not_built_yet() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v.as_array().unwrap().len(), 8);
 
-    let out = segflow(&["pegs", "dem"]);
+    let out = segflow(&["pegs", "dem", "--restitution", "0"]);
     assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("(0, 1]"));
+    let out = segflow(&["pegs", "compare", "--fit", "gravity_waves"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("transverse_jitter"));
+}
+
+#[test]
+fn dem_runs_a_short_device_and_writes_its_trials() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("dem.json");
+    let out = segflow(&[
+        "pegs",
+        "dem",
+        "--trials",
+        "3",
+        "--length",
+        "0.03",
+        "--json",
+        "--out",
+        path.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "mean_exit_time",
+        "most_probable_exit_time",
+        "unhindered_time",
+        "mean_collisions",
+        "ks_walk_vs_dem",
+    ] {
+        assert!(v.get(key).is_some(), "missing key {key}");
+    }
+    assert_eq!(v["trials"].as_array().unwrap().len(), 3);
+    let saved: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(saved, v);
 }
 
 #[test]

@@ -125,3 +125,46 @@ fn fit_rejects_empty_input() {
     };
     assert!(fit_effects(&[], &spec).is_err());
 }
+
+#[test]
+fn bootstrap_intervals_cover_a_known_acceleration() {
+    use cases::pegs::compare::bootstrap_intervals;
+    let truth = WalkEffects::none().with(WalkEffect::RollingAcceleration, Some(0.5));
+    let targets: Vec<Target> = [0.2, 0.35]
+        .iter()
+        .map(|&d| {
+            let base = PegGeometry::table9_simulation(1e-3);
+            let g = base.with_particle_diameter(base.particle_diameter_for_d_eff(d));
+            let m = WalkModel::new(g, Reading::default(), truth).unwrap();
+            let tu = m.unhindered_time();
+            Target::Distribution {
+                geometry: g,
+                scaled_exit_times: m
+                    .run(400, 91)
+                    .unwrap()
+                    .iter()
+                    .map(|o| o.exit_time / tu)
+                    .collect(),
+                x_release: None,
+            }
+        })
+        .collect();
+    let spec = FitSpec {
+        free: vec![WalkEffect::RollingAcceleration],
+        fixed: WalkEffects::none(),
+        reading: Reading::default(),
+        trials: 1000,
+        seed: 4,
+        max_evaluations: 80,
+    };
+    let fit = fit_effects(&targets, &spec).unwrap();
+    let iv = bootstrap_intervals(&targets, &spec, &fit, 12, 8).unwrap();
+    assert_eq!(iv.len(), 1);
+    let i = iv[0];
+    assert!(i.lower <= i.upper && i.std > 0.0, "{i:?}");
+    assert!(
+        i.lower - 2.0 * i.std < 0.5 && 0.5 < i.upper + 2.0 * i.std,
+        "{i:?}"
+    );
+    assert!((i.value - 0.5).abs() < 0.05, "{i:?}");
+}

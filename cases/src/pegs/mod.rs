@@ -8,6 +8,7 @@
 //!   ([`DemPegCase`]).
 //! - [`compare`]: the walk against DEM samples (K-S), DEM samples as fit targets, bootstrap
 //!   intervals of fitted effects.
+//! - [`monolayer`]: the binary monolayer (velocities per species, positions, `E_s`).
 //! - [`effects`]: the effects that relax the seed's assumptions ([`WalkEffect`]) and the
 //!   readings of its ambiguous text ([`Reading`]).
 //! - [`fit`]: fitting effects to measured means or exit-time distributions
@@ -27,6 +28,7 @@ pub mod effects;
 pub mod error;
 pub mod fit;
 pub mod geometry;
+pub mod monolayer;
 pub mod stats;
 pub mod walk;
 
