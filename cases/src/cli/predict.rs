@@ -1,21 +1,109 @@
-//! `segflow predict`: closed-form t_S, f_crit and L_crit.
+//! `segflow predict`: closed-form t_S, f_crit and L_crit (section 4.2 of the source).
+//!
+//! ```text
+//! t_S    = 100 / ([beta + (1 - c) alpha](1 - dbar) gamma_dot)        (s)
+//! f_crit = 1 / t_S                                                  (1/s, eq. 4.8)
+//! L_crit = U_avg t_S  or  50 H / ([beta + (1 - c) alpha](1 - dbar))  (m, eq. 4.9)
+//! ```
 
-use super::NotBuilt;
+use super::UsageError;
+use super::output::{print_json, table};
 use clap::Args;
+use continuum::theory::{ChuteTheory, TheoryError};
+use serde::Serialize;
 
 /// Arguments of `segflow predict`.
 #[derive(Debug, Args)]
 pub struct PredictArgs {
-    /// Arguments (this subcommand is not built yet).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    /// Segregation strength beta = K_T R1 / D (dimensionless, finite).
+    #[arg(long, allow_hyphen_values = true)]
+    pub beta: f64,
+    /// Asymmetric segregation strength alpha = K_S R1 / D (dimensionless, finite).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub alpha: f64,
+    /// Small-species fraction c, in [0, 1].
+    #[arg(long)]
+    pub c: f64,
+    /// Size ratio dbar = d_small / d_large, in (0, 1].
+    #[arg(long)]
+    pub size_ratio: f64,
+    /// Shear rate gamma_dot (1/s), > 0.
+    #[arg(long)]
+    pub shear_rate: f64,
+    /// Mean streamwise velocity U_avg (m/s), > 0: gives L_crit = U_avg t_S.
+    #[arg(long, conflicts_with = "height")]
+    pub u_avg: Option<f64>,
+    /// Flowing-layer depth H (m), > 0: gives L_crit = 50 H / ([beta + (1-c) alpha](1-dbar)).
+    #[arg(long)]
+    pub height: Option<f64>,
+    /// Print one JSON document instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The predictions (JSON keys `t_S`, `f_crit`, `L_crit`).
+#[derive(Debug, Serialize)]
+pub struct Prediction {
+    /// Segregation Peclet number [beta + (1-c) alpha](1-dbar).
+    #[serde(rename = "Pe")]
+    pub pe: f64,
+    /// Segregation time (s).
+    #[serde(rename = "t_S")]
+    pub t_s: f64,
+    /// Critical forcing frequency (1/s).
+    pub f_crit: f64,
+    /// Critical chute length (m), when --u-avg or --height is given.
+    #[serde(rename = "L_crit", skip_serializing_if = "Option::is_none")]
+    pub l_crit: Option<f64>,
+}
+
+fn usage(e: TheoryError) -> anyhow::Error {
+    match e {
+        TheoryError::OutOfRange { .. } => UsageError(format!("segflow predict: {e}")).into(),
+        other => anyhow::Error::new(other).context("segflow predict"),
+    }
+}
+
+/// Computes the predictions of `args`.
+pub fn predict(args: &PredictArgs) -> anyhow::Result<Prediction> {
+    let th = ChuteTheory {
+        beta: args.beta,
+        alpha: args.alpha,
+        c: args.c,
+        dbar: args.size_ratio,
+        gamma_dot: args.shear_rate,
+    };
+    let pe = th.peclet().map_err(usage)?;
+    let t_s = th.segregation_time().map_err(usage)?;
+    let f_crit = th.critical_frequency().map_err(usage)?;
+    let l_crit = match (args.u_avg, args.height) {
+        (Some(u), _) => Some(th.critical_length_from_velocity(u).map_err(usage)?),
+        (None, Some(h)) => Some(th.critical_length_from_height(h).map_err(usage)?),
+        (None, None) => None,
+    };
+    Ok(Prediction {
+        pe,
+        t_s,
+        f_crit,
+        l_crit,
+    })
 }
 
 /// Runs `segflow predict`.
-pub fn run(_args: PredictArgs) -> anyhow::Result<()> {
-    Err(NotBuilt {
-        what: "predict",
-        detail: "needs the closed-form theory",
+pub fn run(args: PredictArgs) -> anyhow::Result<()> {
+    let p = predict(&args)?;
+    if args.json {
+        return print_json(&p);
     }
-    .into())
+    let mut rows = vec![
+        vec!["quantity".to_string(), "value".into(), "unit".into()],
+        vec!["Pe".into(), format!("{:.6}", p.pe), "-".into()],
+        vec!["t_S".into(), format!("{:.6}", p.t_s), "s".into()],
+        vec!["f_crit".into(), format!("{:.6}", p.f_crit), "1/s".into()],
+    ];
+    if let Some(l) = p.l_crit {
+        rows.push(vec!["L_crit".into(), format!("{l:.6}"), "m".into()]);
+    }
+    print!("{}", table(&rows));
+    Ok(())
 }
