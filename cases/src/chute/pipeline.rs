@@ -190,16 +190,17 @@ fn write_plots(
                 dashed: false,
                 markers: true,
             });
-            if let Some(m) = model_c {
-                if i > 0 && i - 1 < m.len() {
-                    series.push(Series {
-                        label: "model".into(),
-                        points: m[i - 1].iter().zip(&pr.y).map(|(c, y)| (*c, *y)).collect(),
-                        colour: colour(k),
-                        dashed: true,
-                        markers: false,
-                    });
-                }
+            if let Some(m) = model_c
+                && i > 0
+                && i - 1 < m.len()
+            {
+                series.push(Series {
+                    label: "model".into(),
+                    points: m[i - 1].iter().zip(&pr.y).map(|(c, y)| (*c, *y)).collect(),
+                    colour: colour(k),
+                    dashed: true,
+                    markers: false,
+                });
             }
         }
         let p = Plot {

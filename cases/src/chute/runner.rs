@@ -184,10 +184,10 @@ fn exact_floats(v: &mut serde_json::Value, encode: bool) {
             *v = Value::String(format!("f:{:016x}", x.to_bits()));
         }
         Value::String(s) if !encode && s.starts_with("f:") && s.len() == 18 => {
-            if let Ok(bits) = u64::from_str_radix(&s[2..], 16) {
-                if let Some(n) = serde_json::Number::from_f64(f64::from_bits(bits)) {
-                    *v = Value::Number(n);
-                }
+            if let Ok(bits) = u64::from_str_radix(&s[2..], 16)
+                && let Some(n) = serde_json::Number::from_f64(f64::from_bits(bits))
+            {
+                *v = Value::Number(n);
             }
         }
         Value::Array(a) => a.iter_mut().for_each(|x| exact_floats(x, encode)),

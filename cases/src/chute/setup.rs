@@ -231,12 +231,15 @@ fn place_base(case: &ChuteCase, rng: &mut ChaCha8Rng) -> Result<Vec<[f64; 3]>, S
     Ok(grid.pos)
 }
 
+/// A placement: flowing `(position, species)`, the geometry and the base centres.
+pub type Placement = (Vec<([f64; 3], u32)>, Geometry, Vec<[f64; 3]>);
+
+/// Initial state of one flowing sphere: position, velocity, angular velocity, species.
+type Start = ([f64; 3], [f64; 3], [f64; 3], u32);
+
 /// Places the flowing spheres without overlap, largest species first; returns
-/// `(position, species)` and the geometry.
-pub fn place_flowing(
-    case: &ChuteCase,
-    rng: &mut ChaCha8Rng,
-) -> Result<(Vec<([f64; 3], u32)>, Geometry, Vec<[f64; 3]>), SetupError> {
+/// `(position, species)`, the geometry and the base centres.
+pub fn place_flowing(case: &ChuteCase, rng: &mut ChaCha8Rng) -> Result<Placement, SetupError> {
     let base = place_base(case, rng)?;
     let z0 = if base.is_empty() {
         0.0
@@ -304,7 +307,7 @@ fn builder(
     case: &ChuteCase,
     geo: &Geometry,
     base: &[[f64; 3]],
-    flowing: &[([f64; 3], [f64; 3], [f64; 3], u32)],
+    flowing: &[Start],
     gravity: [f64; 3],
 ) -> Result<SystemBuilder, SetupError> {
     let sbox = SimBox::new(
@@ -358,7 +361,7 @@ pub fn build_chute(
 ) -> Result<(System, Geometry), SetupError> {
     let mut rng = ChaCha8Rng::seed_from_u64(case.seed);
     let (placed, geo, base) = place_flowing(case, &mut rng)?;
-    let mut flowing: Vec<([f64; 3], [f64; 3], [f64; 3], u32)> = placed
+    let mut flowing: Vec<Start> = placed
         .iter()
         .map(|&(p, s)| (p, [0.0; 3], [0.0; 3], s))
         .collect();
