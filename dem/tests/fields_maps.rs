@@ -44,9 +44,17 @@ fn lattice_gives_exact_solid_fraction_on_a_2d_grid_and_solid_rotation_its_vortic
     let mut s = cubic(n, a);
     let omega = 3.0;
     let c = l / 2.0;
+    let sz = 0.02;
     for i in 0..s.len() {
         let p = s.position[i];
-        s.velocity[i] = [-omega * (p[1] - c), omega * (p[0] - c), 0.0];
+        // Rigid rotation in the grid plane plus a +-sz spread along the integrated axis
+        // (zero mean in every column).
+        let dz = if ((p[2] / a) as i64) % 2 == 0 {
+            sz
+        } else {
+            -sz
+        };
+        s.velocity[i] = [-omega * (p[1] - c), omega * (p[0] - c), dz];
     }
     // Cells of 2a x a, offset from the lattice: every cell covers whole lattice periods, so
     // phi = pi/6 exactly (the columns are exact to quadrature precision).
@@ -82,8 +90,32 @@ fn lattice_gives_exact_solid_fraction_on_a_2d_grid_and_solid_rotation_its_vortic
         ..spec
     };
     let f = field2d(&s, &spec).unwrap();
+    let (dvy_dx, dvx_dy) = (f.gradient(Axis::Y, 0), f.gradient(Axis::X, 1));
     for (k, w) in f.vorticity().iter().enumerate() {
         assert!((w - 2.0 * omega).abs() < 1e-9, "cell {k}: {w}");
+        assert!((dvy_dx[k] - omega).abs() < 1e-9 && (dvx_dy[k] + omega).abs() < 1e-9);
+        // The rotation is linear, so the bilinear local mean removes it: T = (0, 0, sz^2).
+        let t = f.temperature[k];
+        assert!(t[0] < 1e-18 && t[1] < 1e-18, "cell {k}: {t:?}");
+        assert!((t[2] - sz * sz).abs() < 1e-12 * sz * sz, "cell {k}: {t:?}");
+    }
+    assert!(f.concentration().iter().all(|c| c.abs() < 1e-15));
+    // Averaging two copies with vz shifted by +-dv adds dv^2 to T_zz (law of total variance).
+    let dv = 0.01;
+    let mut s1 = s.clone();
+    let mut s2 = s.clone();
+    for i in 0..s.len() {
+        s1.velocity[i][2] += dv;
+        s2.velocity[i][2] -= dv;
+    }
+    let m = Field2d::mean(&[field2d(&s1, &spec).unwrap(), field2d(&s2, &spec).unwrap()]).unwrap();
+    for k in 0..m.mass.len() {
+        assert!(
+            (m.temperature[k][2] - (sz * sz + dv * dv)).abs() < 1e-12,
+            "{:?}",
+            m.temperature[k]
+        );
+        assert!((m.species_fraction[0][k] - PI / 6.0).abs() < 1e-10);
     }
 }
 
@@ -113,8 +145,10 @@ fn band_table(period: f64, y0: f64, gd: f64, half: f64, cells: usize) -> Vortici
         wall_fraction: vec![0.0; nc],
         flow_fraction: vec![0.5; nc],
         small_fraction: vec![0.0; nc],
+        species_fraction: vec![vec![0.5; nc]],
         mass: vec![1.0; nc],
         velocity,
+        temperature: vec![[0.0; 3]; nc],
     };
     VorticityTable::from_fields(period, vec![f]).unwrap()
 }

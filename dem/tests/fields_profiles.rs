@@ -402,3 +402,38 @@ fn strips_pool_back_to_the_whole_cell_profile() {
     assert!((avg.concentration[3].err - (1.0f64 / 12.0).sqrt()).abs() < 1e-12);
     assert!(profile_strips(&s, &spec, Axis::Z, 4).is_err());
 }
+
+mod conservation {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// Every sphere's shares add up to its volume: periodic bins (any position, wrapped),
+        /// exact and Gaussian, and the solid fraction integrates to the total volume.
+        #[test]
+        fn shares_sum_to_the_particle_volumes(
+            parts in proptest::collection::vec((-0.02f64..0.03, 0.0002f64..0.002), 1..40),
+            bins in 1usize..30,
+            width in 0.0005f64..0.004,
+            gaussian in any::<bool>(),
+        ) {
+            let l = 0.01;
+            let n = parts.len();
+            let mut s = snapshot(
+                parts.iter().map(|&(z, _)| [0.005, 0.005, z]).collect(),
+                0.001, [0.0; 3], [l; 3], [true; 3],
+            );
+            s.radius = parts.iter().map(|&(_, r)| r).collect();
+            let mut spec = ProfileSpec::new(Axis::Z, 0.0, l, bins);
+            if gaussian {
+                spec.kernel = Kernel::Gaussian { width };
+            }
+            let p = profile(&s, &spec).unwrap();
+            let total: f64 = p.solid_fraction.iter().sum::<f64>() * p.area * p.bin_width;
+            let vol: f64 = (0..n).map(|i| s.volume(i)).sum();
+            prop_assert!((total - vol).abs() <= 1e-12 * vol, "{} vs {}", total, vol);
+            prop_assert!(p.solid_fraction.iter().all(|&f| f >= 0.0));
+        }
+    }
+}

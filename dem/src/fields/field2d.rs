@@ -12,7 +12,9 @@
 //!   [`Kernel::Gaussian`] (cutoff `3w` along each axis).
 //!
 //! Fields: solid fraction `phi = sum w / (h_1 h_2 D)` with `D` the box length along the third
-//! axis, small and flowing fractions, mass-weighted velocity. Walls count only in
+//! axis, per-species, small and flowing fractions, mass-weighted velocity (one material
+//! density), granular temperature (about the local bilinear mean), velocity gradients
+//! ([`Field2d::gradient`]) and vorticity. Walls count only in
 //! [`Field2d::wall_fraction`] (and in the solid fraction where asked).
 
 use super::error::{FieldsError, Result, out_of_range};
@@ -88,10 +90,16 @@ pub struct Field2d {
     pub flow_fraction: Vec<f64>,
     /// Solid fraction of flowing small particles.
     pub small_fraction: Vec<f64>,
+    /// Partial solid fraction of the flowing particles per species, `[species][cell]`.
+    pub species_fraction: Vec<Vec<f64>>,
     /// Flowing mass weight per cell.
     pub mass: Vec<f64>,
     /// Mass-weighted velocity [m/s].
     pub velocity: Vec<[f64; 3]>,
+    /// Granular temperature per direction [m^2/s^2] (eq. 4.2): mass-weighted variance of the
+    /// velocity about the local mean, the bilinear interpolation of the cell means at the
+    /// particle centre (the cell mean where that interpolation meets an empty cell).
+    pub temperature: Vec<[f64; 3]>,
 }
 
 impl Field2d {
@@ -100,31 +108,54 @@ impl Field2d {
         [self.centres[0].len(), self.centres[1].len()]
     }
 
+    /// Small-species fraction `c = phi_small / phi_flow` per cell (`NaN` where empty).
+    pub fn concentration(&self) -> Vec<f64> {
+        self.small_fraction
+            .iter()
+            .zip(&self.flow_fraction)
+            .map(|(&s, &f)| if f > 0.0 { s / f } else { f64::NAN })
+            .collect()
+    }
+
+    /// Derivative of the velocity component `component` along grid axis `along` (0 or 1),
+    /// e.g. the shear rate `d v_x / d z` of a chute side view with axes `[x, z]` is
+    /// `gradient(Axis::X, 1)` [1/s]. Scheme of [`derivative`] along each grid line.
+    pub fn gradient(&self, component: Axis, along: usize) -> Vec<f64> {
+        let [n1, n2] = self.cells();
+        let k = component.index();
+        let mut out = vec![f64::NAN; n1 * n2];
+        if along == 0 {
+            for j in 0..n2 {
+                let col: Vec<f64> = (0..n1).map(|i| self.velocity[i * n2 + j][k]).collect();
+                for (i, d) in derivative(&col, self.cell_size[0], self.periodic[0])
+                    .into_iter()
+                    .enumerate()
+                {
+                    out[i * n2 + j] = d;
+                }
+            }
+        } else {
+            for i in 0..n1 {
+                let row: Vec<f64> = (0..n2).map(|j| self.velocity[i * n2 + j][k]).collect();
+                for (j, d) in derivative(&row, self.cell_size[1], self.periodic[1])
+                    .into_iter()
+                    .enumerate()
+                {
+                    out[i * n2 + j] = d;
+                }
+            }
+        }
+        out
+    }
+
     /// The vorticity component along `axes[0] x axes[1]`,
     /// `omega = d v_b / d a - d v_a / d b` [1/s] (for axes x, y: the z component of the curl of
     /// the velocity). Derivatives by [`derivative`] along each grid line (central differences,
     /// one-sided at ends and next to empty cells).
     pub fn vorticity(&self) -> Vec<f64> {
-        let [n1, n2] = self.cells();
-        let (ka, kb) = (self.axes[0].index(), self.axes[1].index());
-        let mut out = vec![f64::NAN; n1 * n2];
-        // d v_b / d a along columns (fixed j).
-        let mut dvb_da = vec![f64::NAN; n1 * n2];
-        for j in 0..n2 {
-            let col: Vec<f64> = (0..n1).map(|i| self.velocity[i * n2 + j][kb]).collect();
-            let d = derivative(&col, self.cell_size[0], self.periodic[0]);
-            for i in 0..n1 {
-                dvb_da[i * n2 + j] = d[i];
-            }
-        }
-        for i in 0..n1 {
-            let row: Vec<f64> = (0..n2).map(|j| self.velocity[i * n2 + j][ka]).collect();
-            let d = derivative(&row, self.cell_size[1], self.periodic[1]);
-            for j in 0..n2 {
-                out[i * n2 + j] = dvb_da[i * n2 + j] - d[j];
-            }
-        }
-        out
+        let dvb_da = self.gradient(self.axes[1], 0);
+        let dva_db = self.gradient(self.axes[0], 1);
+        dvb_da.iter().zip(&dva_db).map(|(p, q)| p - q).collect()
     }
 
     /// Bilinear interpolation of cell-centre values `v` at the point `(a, b)`; values beyond
@@ -170,7 +201,7 @@ impl Field2d {
         let mass_sum: Vec<f64> = (0..n)
             .map(|c| fields.iter().map(|f| f.mass[c]).sum())
             .collect();
-        let velocity = (0..n)
+        let velocity: Vec<[f64; 3]> = (0..n)
             .map(|c| {
                 if mass_sum[c] <= 0.0 {
                     return [f64::NAN; 3];
@@ -184,6 +215,40 @@ impl Field2d {
                 v.map(|x| x / mass_sum[c])
             })
             .collect();
+        let vel: &Vec<[f64; 3]> = &velocity;
+        let temperature = (0..n)
+            .map(|c| {
+                if mass_sum[c] <= 0.0 {
+                    return [f64::NAN; 3];
+                }
+                let mut t = [0.0; 3];
+                for f in fields.iter().filter(|f| f.mass[c] > 0.0) {
+                    for (k, tk) in t.iter_mut().enumerate() {
+                        let d = f.velocity[c][k] - vel[c][k];
+                        *tk += f.mass[c] * (f.temperature[c][k] + d * d);
+                    }
+                }
+                t.map(|x| x / mass_sum[c])
+            })
+            .collect();
+        let n_species = fields
+            .iter()
+            .map(|f| f.species_fraction.len())
+            .max()
+            .unwrap_or(0);
+        let species_fraction = (0..n_species)
+            .map(|sp| {
+                (0..n)
+                    .map(|c| {
+                        fields
+                            .iter()
+                            .map(|f| f.species_fraction.get(sp).map_or(0.0, |v| v[c]))
+                            .sum::<f64>()
+                            / cnt
+                    })
+                    .collect()
+            })
+            .collect();
         Ok(Field2d {
             time: fields.iter().map(|f| f.time).sum::<f64>() / cnt,
             axes: first.axes,
@@ -195,8 +260,10 @@ impl Field2d {
             wall_fraction: mean(&|f| &f.wall_fraction),
             flow_fraction: mean(&|f| &f.flow_fraction),
             small_fraction: mean(&|f| &f.small_fraction),
+            species_fraction,
             mass: mass_sum.iter().map(|m| m / cnt).collect(),
             velocity,
+            temperature,
         })
     }
 }
@@ -231,7 +298,18 @@ pub fn field2d(snap: &Snapshot, spec: &Field2dSpec) -> Result<Field2d> {
     let mut small = vec![0.0; nc];
     let mut mass = vec![0.0; nc];
     let mut mom = vec![[0.0; 3]; nc];
+    let n_species = snap
+        .species
+        .iter()
+        .copied()
+        .chain(spec.small_species.iter().copied())
+        .max()
+        .map_or(1, |m| m as usize + 1);
+    let mut species = vec![vec![0.0; nc]; n_species];
     let is_small = |s: u32| spec.small_species.contains(&s);
+    // Shares of every flowing particle, kept for the temperature pass: (particle, start, end).
+    let mut all_shares: Vec<(usize, f64)> = Vec::new();
+    let mut spans: Vec<(usize, usize, usize)> = Vec::new();
     let mut shares: Vec<(usize, f64)> = Vec::new();
     for p in 0..snap.len() {
         shares.clear();
@@ -260,8 +338,12 @@ pub fn field2d(snap: &Snapshot, spec: &Field2dSpec) -> Result<Field2d> {
         } else {
             let v = snap.velocity[p];
             let sm = is_small(snap.species[p]);
+            let sp = snap.species[p] as usize;
+            spans.push((p, all_shares.len(), all_shares.len() + shares.len()));
+            all_shares.extend_from_slice(&shares);
             for &(c, w) in &shares {
                 flow[c] += w;
+                species[sp][c] += w;
                 if sm {
                     small[c] += w;
                 }
@@ -273,7 +355,7 @@ pub fn field2d(snap: &Snapshot, spec: &Field2dSpec) -> Result<Field2d> {
         }
     }
     let cell_vol = h[0] * h[1] * depth;
-    let velocity = (0..nc)
+    let velocity: Vec<[f64; 3]> = (0..nc)
         .map(|c| {
             if mass[c] > 0.0 {
                 mom[c].map(|x| x / mass[c])
@@ -294,7 +376,7 @@ pub fn field2d(snap: &Snapshot, spec: &Field2dSpec) -> Result<Field2d> {
     } else {
         flow_fraction.clone()
     };
-    Ok(Field2d {
+    let mut field = Field2d {
         time: snap.time,
         axes: spec.axes,
         centres: [0, 1].map(|k| {
@@ -309,9 +391,44 @@ pub fn field2d(snap: &Snapshot, spec: &Field2dSpec) -> Result<Field2d> {
         wall_fraction,
         flow_fraction,
         small_fraction: to_frac(&small),
+        species_fraction: species.iter().map(|v| to_frac(v)).collect(),
         mass,
         velocity,
-    })
+        temperature: vec![[f64::NAN; 3]; nc],
+    };
+    // Temperature: fluctuations about the local (bilinear) mean velocity.
+    let comps: Vec<Vec<f64>> = (0..3)
+        .map(|k| field.velocity.iter().map(|v| v[k]).collect())
+        .collect();
+    let mut s1 = vec![[0.0; 3]; nc];
+    let mut s2 = vec![[0.0; 3]; nc];
+    for &(p, lo, hi) in &spans {
+        let pa = snap.coordinate(p, a);
+        let pb = snap.coordinate(p, b);
+        let u: [f64; 3] = [0, 1, 2].map(|k| field.interpolate(&comps[k], pa, pb));
+        let v = snap.velocity[p];
+        for &(c, w) in &all_shares[lo..hi] {
+            for k in 0..3 {
+                let uk = if u[k].is_finite() {
+                    u[k]
+                } else {
+                    field.velocity[c][k]
+                };
+                let d = v[k] - uk;
+                s1[c][k] += w * d;
+                s2[c][k] += w * d * d;
+            }
+        }
+    }
+    for c in 0..nc {
+        if field.mass[c] > 0.0 {
+            field.temperature[c] = [0, 1, 2].map(|k| {
+                let m1 = s1[c][k] / field.mass[c];
+                (s2[c][k] / field.mass[c] - m1 * m1).max(0.0)
+            });
+        }
+    }
+    Ok(field)
 }
 
 /// Exact column shares of a sphere at `(sa, sb)` of radius `r` (see the module docs).

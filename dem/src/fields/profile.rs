@@ -47,7 +47,9 @@ pub enum Kernel {
     /// normalisation makes the shares of a particle sum to its volume exactly; for `h << w`
     /// it equals the continuous normalisation `1 / (sqrt(2 pi) w erf(3/sqrt 2))` times `h`.
     /// Near a non-periodic end the share beyond the end is not counted (the solid fraction
-    /// drops there); bins should be at most about `w` wide to resolve the kernel.
+    /// drops there); bins should be at most about `w` wide to resolve the kernel (where no
+    /// bin centre lies within `3w` of a particle, it goes whole to the bin holding its
+    /// centre).
     Gaussian {
         /// Kernel standard deviation [m], > 0.
         width: f64,
@@ -327,6 +329,17 @@ impl Binner {
                     norm += gaussian_c1(d / width);
                 }
                 if norm <= 0.0 {
+                    // Kernel narrower than the bins: no bin centre within the cutoff. The
+                    // particle goes whole to the bin holding its centre (volume conserved).
+                    let k = ((s - self.lo) / self.h).floor() as i64;
+                    let idx = if self.periodic {
+                        Some(k.rem_euclid(n))
+                    } else {
+                        (0..n).contains(&k).then_some(k)
+                    };
+                    if let Some(idx) = idx {
+                        f(idx as usize, vol);
+                    }
                     return;
                 }
                 for k in k0..=k1 {
