@@ -8,7 +8,9 @@
 //! - [`profile()`] one snapshot to a depth [`Profile`] (solid fraction, per-species fractions,
 //!   `c`, velocity, shear rate, granular temperature); [`Kernel`] picks exact binning or a
 //!   Gaussian kernel.
-//! - [`average()`] a window of profiles to an [`AveragedProfile`] with block-average errors.
+//! - [`average()`] a window of profiles to an [`AveragedProfile`] with block-average errors
+//!   (time blocks); [`profile_strips`] and [`average_blocks`] give spatial block errors for a
+//!   single snapshot.
 //! - [`field2d()`] one snapshot to a 2D [`Field2d`] (for the layer-pass analysis of drums).
 //! - [`measures`]: IS, Lacey, Poole, RSD, mass-fraction distributions with peak and FWHM,
 //!   degree of mixing R, centroid separation, exit times, extent of separation E_s,
