@@ -105,6 +105,8 @@ pub struct Analysis {
     pub final_t_s: fitting::fit::Prediction,
     /// `t_S` from the source's Table 8 parameters at this flow [s].
     pub table8_t_s: f64,
+    /// Onset of the source's fitted model's IS(t) from the 1D solver.
+    pub seed_model_onset: Option<Onset>,
     /// Onset of the final model's IS(t) from the 1D solver.
     pub model_onset: Option<Onset>,
     /// The DEM's onsets.
@@ -217,10 +219,18 @@ pub fn analyse(
         .collect();
     let final_model = Model::from_names(&final_names)?;
     let t_end = samples.last().map(|s| s.t).unwrap_or(1.0);
-    let model_onset = model_onset(
+    let final_onset = model_onset(
         dataset,
         &final_model,
         &final_fit.values(),
+        binning,
+        t_end.max(1e-3),
+    )
+    .ok();
+    let seed_model_onset = model_onset(
+        dataset,
+        &seed_model(),
+        &seed_fit.values(),
         binning,
         t_end.max(1e-3),
     )
@@ -269,7 +279,8 @@ pub fn analyse(
         final_summary: auto.last().summary.clone(),
         final_t_s: final_fit.predictions.t_S.clone(),
         table8_t_s,
-        model_onset,
+        seed_model_onset,
+        model_onset: final_onset,
         dem_onset: dem_onsets(samples),
         k_d,
     };
@@ -367,6 +378,10 @@ pub fn summary_text(a: &Analysis) -> String {
     s.push_str(&format!(
         "  t_S closed form, Table 8 beta, alpha   : {:.2} s\n",
         a.table8_t_s
+    ));
+    s.push_str(&format!(
+        "  onset of IS, 1D solver (source's model): {}\n",
+        onset(&a.seed_model_onset)
     ));
     s.push_str(&format!(
         "  onset of IS, 1D solver (final model)   : {}\n",

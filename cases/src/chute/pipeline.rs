@@ -3,7 +3,8 @@
 //!
 //! ```text
 //! OUT/fit.json         the source's model fitted (parameters, intervals, t_S)
-//! OUT/diagnosis.json   the automatic diagnosis (every step, final model, verdict)
+//! OUT/diagnosis.json   the automatic diagnosis (every step, final model, verdict), and under
+//!                      `seed_diagnosis` the full diagnosis of the source's model (candidates)
 //! OUT/summary.json     the summary (flow, parameters, t_S three ways, DEM onsets, run facts)
 //! OUT/summary.txt      the same in words
 //! OUT/plots/*.svg      indices and onset fits, shear rate, c profiles DEM vs model
@@ -243,9 +244,13 @@ pub fn run_pipeline(
         )?;
         write(
             &out.join("diagnosis.json"),
-            serde_json::to_string_pretty(&auto.to_json())
-                .expect("json")
-                .as_bytes(),
+            serde_json::to_string_pretty(&{
+                let mut v = auto.to_json();
+                v["seed_diagnosis"] = auto.history[0].to_json();
+                v
+            })
+            .expect("json")
+            .as_bytes(),
         )?;
         model_c = Some(auto.final_fit().model.clone());
         analysis = Some(a);
