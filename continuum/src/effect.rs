@@ -31,6 +31,8 @@ use crate::model::ParamSpec;
 pub struct Site {
     /// Height of the face above the base (m).
     pub y: f64,
+    /// Depth of the flowing layer `H` (m).
+    pub height: f64,
     /// Local shear rate, interpolated from the profile (1/s).
     pub gamma_dot: f64,
     /// Depth-averaged shear rate `gbar` (1/s).
@@ -280,6 +282,13 @@ impl Effect for Asymmetric {
     fn strength_dc(&self, p: &[f64], _s: &Site, _c: f64) -> f64 {
         -p[0]
     }
+    fn apply(&self, p: &[f64], _sites: &[Site], c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
+        let a = p[0];
+        for ((s, sd), &cj) in acc.strength.iter_mut().zip(&mut acc.strength_dc).zip(c) {
+            *s += a * (1.0 - cj);
+            *sd -= a;
+        }
+    }
 }
 
 /// `saturation`: `S(c) = 1 - c` multiplies the segregation velocity, so the segregation flux
@@ -300,6 +309,12 @@ impl Effect for Saturation {
     }
     fn velocity_factor_dc(&self, _p: &[f64], _s: &Site, _c: f64) -> f64 {
         -1.0
+    }
+    fn apply(&self, _p: &[f64], _sites: &[Site], c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
+        for ((v, vd), &cj) in acc.vfac.iter_mut().zip(&mut acc.vfac_dc).zip(c) {
+            *vd = *vd * (1.0 - cj) - *v;
+            *v *= 1.0 - cj;
+        }
     }
 }
 
@@ -325,6 +340,13 @@ impl Effect for LocalShearDiffusion {
     fn diffusivity_factor_dc(&self, _p: &[f64], _s: &Site, _c: f64) -> f64 {
         0.0
     }
+    fn apply(&self, _p: &[f64], sites: &[Site], _c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
+        for ((d, dd), s) in acc.dfac.iter_mut().zip(&mut acc.dfac_dc).zip(sites) {
+            let f = s.gamma_dot / s.gbar;
+            *d *= f;
+            *dd *= f;
+        }
+    }
 }
 
 /// `local_shear_segregation`: `G(y) = gamma_dot(y) / gbar` multiplies the segregation velocity
@@ -349,6 +371,13 @@ impl Effect for LocalShearSegregation {
     fn velocity_factor_dc(&self, _p: &[f64], _s: &Site, _c: f64) -> f64 {
         0.0
     }
+    fn apply(&self, _p: &[f64], sites: &[Site], _c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
+        for ((v, vd), s) in acc.vfac.iter_mut().zip(&mut acc.vfac_dc).zip(sites) {
+            let f = s.gamma_dot / s.gbar;
+            *v *= f;
+            *vd *= f;
+        }
+    }
 }
 
 /// `mixture_diffusion`: `D` multiplied by `(d_mix / d_small)^2` with
@@ -371,6 +400,15 @@ impl Effect for MixtureDiffusion {
     fn diffusivity_factor_dc(&self, _p: &[f64], s: &Site, c: f64) -> f64 {
         let r = (c * s.d_small + (1.0 - c) * s.d_large) / s.d_small;
         2.0 * r * (s.d_small - s.d_large) / s.d_small
+    }
+    fn apply(&self, _p: &[f64], sites: &[Site], c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
+        for (((d, dd), s), &cj) in acc.dfac.iter_mut().zip(&mut acc.dfac_dc).zip(sites).zip(c) {
+            let r = (cj * s.d_small + (1.0 - cj) * s.d_large) / s.d_small;
+            let f = r * r;
+            let fd = 2.0 * r * (s.d_small - s.d_large) / s.d_small;
+            *dd = *dd * f + *d * fd;
+            *d *= f;
+        }
     }
 }
 
@@ -402,6 +440,7 @@ impl Effect for DiffusionScale {
     fn k_d(&self, p: &[f64]) -> Option<f64> {
         Some(p[0])
     }
+    fn apply(&self, _p: &[f64], _s: &[Site], _c: &[f64], _g: &[f64], _acc: &mut FaceTerms) {}
 }
 
 /// `thermal_diffusion`: `F_T = D0 tau c (1 - c) d(ln T)/dy`: small particles drift towards
@@ -436,6 +475,19 @@ impl Effect for ThermalDiffusion {
     fn drift_dc(&self, p: &[f64], s: &Site, _c: f64) -> f64 {
         -s.d0 * p[0] * s.dlnt_dy
     }
+    fn apply(&self, p: &[f64], sites: &[Site], c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
+        for (((v, vd), s), &cj) in acc
+            .drift
+            .iter_mut()
+            .zip(&mut acc.drift_dc)
+            .zip(sites)
+            .zip(c)
+        {
+            let k = s.d0 * p[0] * s.dlnt_dy;
+            *v += k * (1.0 - cj);
+            *vd -= k;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -446,6 +498,7 @@ mod tests {
     fn site() -> Site {
         Site {
             y: 0.01,
+            height: 0.03,
             gamma_dot: 17.0,
             gbar: 20.0,
             temperature: 1e-3,
@@ -494,6 +547,82 @@ mod tests {
                     assert!(
                         (a - b).abs() <= 1e-7 * (1.0 + b.abs()),
                         "{name} c={c}: {a} vs {b}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The library effects' vectorised `apply` agrees with the hook-by-hook default.
+    #[test]
+    fn specialised_apply_matches_the_hooks() {
+        #[derive(Debug)]
+        struct ViaHooks<'a>(&'a dyn Effect);
+        impl Effect for ViaHooks<'_> {
+            fn name(&self) -> &str {
+                self.0.name()
+            }
+            fn explanation(&self) -> &str {
+                self.0.explanation()
+            }
+            fn diffusivity_factor(&self, p: &[f64], s: &Site, c: f64) -> f64 {
+                self.0.diffusivity_factor(p, s, c)
+            }
+            fn diffusivity_factor_dc(&self, p: &[f64], s: &Site, c: f64) -> f64 {
+                self.0.diffusivity_factor_dc(p, s, c)
+            }
+            fn strength(&self, p: &[f64], s: &Site, c: f64) -> f64 {
+                self.0.strength(p, s, c)
+            }
+            fn strength_dc(&self, p: &[f64], s: &Site, c: f64) -> f64 {
+                self.0.strength_dc(p, s, c)
+            }
+            fn velocity_factor(&self, p: &[f64], s: &Site, c: f64) -> f64 {
+                self.0.velocity_factor(p, s, c)
+            }
+            fn velocity_factor_dc(&self, p: &[f64], s: &Site, c: f64) -> f64 {
+                self.0.velocity_factor_dc(p, s, c)
+            }
+            fn drift(&self, p: &[f64], s: &Site, c: f64) -> f64 {
+                self.0.drift(p, s, c)
+            }
+            fn drift_dc(&self, p: &[f64], s: &Site, c: f64) -> f64 {
+                self.0.drift_dc(p, s, c)
+            }
+        }
+        let sites = vec![site(); 3];
+        let c = [0.1, 0.6, 1.3];
+        let g = [1.0, -2.0, 3.0];
+        for name in library_effect_names() {
+            let e = library_effect(name).unwrap();
+            let p: Vec<f64> = e.params().iter().map(|q| q.default * 1.3).collect();
+            let mut a = FaceTerms::new(3);
+            let mut b = FaceTerms::new(3);
+            a.reset(2.0);
+            b.reset(2.0);
+            // Start from non-neutral accumulators to check the product rule.
+            for t in [&mut a, &mut b] {
+                t.dfac.copy_from_slice(&[1.5, 0.7, 1.1]);
+                t.dfac_dc.copy_from_slice(&[0.2, -0.1, 0.3]);
+                t.vfac.copy_from_slice(&[0.9, 1.2, 0.4]);
+                t.vfac_dc.copy_from_slice(&[-0.3, 0.1, 0.2]);
+            }
+            e.apply(&p, &sites, &c, &g, &mut a);
+            ViaHooks(e.as_ref()).apply(&p, &sites, &c, &g, &mut b);
+            for (x, y) in [
+                (&a.dfac, &b.dfac),
+                (&a.dfac_dc, &b.dfac_dc),
+                (&a.strength, &b.strength),
+                (&a.strength_dc, &b.strength_dc),
+                (&a.vfac, &b.vfac),
+                (&a.vfac_dc, &b.vfac_dc),
+                (&a.drift, &b.drift),
+                (&a.drift_dc, &b.drift_dc),
+            ] {
+                for (u, v) in x.iter().zip(y.iter()) {
+                    assert!(
+                        (u - v).abs() <= 1e-9 * (1.0 + v.abs()),
+                        "{name}: {u} vs {v}"
                     );
                 }
             }

@@ -167,7 +167,7 @@ pub struct SolverOptions {
 impl Default for SolverOptions {
     fn default() -> SolverOptions {
         SolverOptions {
-            cells_per_bin: 3,
+            cells_per_bin: 5,
             rtol: 1e-5,
             atol: 1e-7,
             fixed_step: None,
@@ -459,6 +459,7 @@ pub(crate) fn discretise(
             };
             Site {
                 y,
+                height: flow.height,
                 gamma_dot: flow.gamma_dot_at(y),
                 gbar,
                 temperature,
@@ -751,14 +752,19 @@ impl Integrator {
         self.kst[0].copy_from_slice(&self.f);
         let inv_theta = 1.0 / theta;
         for (i, arow) in A.iter().enumerate().skip(1) {
-            for m in 0..n {
-                let mut acc = 0.0;
-                for (j, a) in arow.iter().enumerate().take(i) {
-                    acc += a * self.kst[j][m];
+            // r = c + h sum_{j<i} a_ij k_j (axpy passes, vectorisable).
+            self.r.copy_from_slice(&self.c);
+            for (kj, &a) in self.kst.iter().zip(arow).take(i) {
+                let ha = h * a;
+                if ha != 0.0 {
+                    for (r, &k) in self.r.iter_mut().zip(kj) {
+                        *r += ha * k;
+                    }
                 }
-                self.r[m] = self.c[m] + h * acc;
-                // Guess: the stage derivative equals the previous one.
-                self.cn[m] = self.r[m] + theta * self.kst[i - 1][m];
+            }
+            // Guess: the stage derivative equals the previous one.
+            for ((x, &r), &k) in self.cn.iter_mut().zip(&self.r).zip(&self.kst[i - 1]) {
+                *x = r + theta * k;
             }
             let (cn, r) = (&mut self.cn, &self.r);
             match self
@@ -784,12 +790,12 @@ impl Integrator {
         if self.fixed.is_some() {
             return Ok(StepResult::Accepted { err: 0.0 });
         }
-        for m in 0..n {
-            let mut e = 0.0;
-            for j in 0..6 {
-                e += (B[j] - BHAT[j]) * self.kst[j][m];
+        self.est.fill(0.0);
+        for (kj, (&b, &bh)) in self.kst.iter().zip(B.iter().zip(&BHAT)) {
+            let w = h * (b - bh);
+            for (e, &k) in self.est.iter_mut().zip(kj) {
+                *e += w * k;
             }
-            self.est[m] = h * e;
         }
         self.st.set_weights(&self.c, &self.cn);
         let err = wrms(&self.est, &self.st.wt);

@@ -144,3 +144,54 @@ fn saturation_reproduces_truth() {
 fn local_shear_diffusion_reproduces_truth() {
     check("shared-local-shear-diffusion", 2.5e-3);
 }
+
+/// The grid-convergence study of docs/validation.md: on the default options, doubling the
+/// cells changes no bin average of any reference dataset by 1e-4 or more, and tightening the
+/// time tolerance 1e4-fold changes none by 1e-4 or more.
+#[test]
+fn default_options_are_converged_on_every_dataset() {
+    for name in [
+        "shared-control",
+        "shared-asymmetric",
+        "shared-saturation",
+        "shared-local-shear-diffusion",
+    ] {
+        let r = load(name);
+        let d = SolverOptions::default();
+        let solve = |o: &SolverOptions| {
+            solve_bins(&r.model, &r.params, &r.problem, &r.times, o)
+                .unwrap()
+                .c
+        };
+        let base = solve(&d);
+        let doubled = solve(&SolverOptions {
+            cells_per_bin: 2 * d.cells_per_bin,
+            ..d.clone()
+        });
+        let tight = solve(&SolverOptions {
+            rtol: d.rtol * 1e-4,
+            atol: d.atol * 1e-4,
+            ..d.clone()
+        });
+        let plain = solve(&SolverOptions {
+            extrapolate: false,
+            ..d.clone()
+        });
+        let plain2 = solve(&SolverOptions {
+            extrapolate: false,
+            cells_per_bin: 2 * d.cells_per_bin,
+            ..d.clone()
+        });
+        let (dx, dt, dp) = (
+            max_dev(&base, &doubled),
+            max_dev(&base, &tight),
+            max_dev(&plain, &plain2),
+        );
+        println!(
+            "{name}: doubling cells {dx:.2e} (without extrapolation {dp:.2e}); time tolerance /1e4 {dt:.2e}; vs truth {:.2e}",
+            max_dev(&base, &r.truth)
+        );
+        assert!(dx < 1e-4, "{name}: {dx:e}");
+        assert!(dt < 1e-4, "{name}: {dt:e}");
+    }
+}
