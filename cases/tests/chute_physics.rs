@@ -172,3 +172,30 @@ fn resumed_run_equals_uninterrupted_run() {
     let err = run_dem(&other, &text, &opts(b.path(), true, None)).unwrap_err();
     assert!(err.to_string().contains("different case"), "{err}");
 }
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let text = REDUCED
+        .replace("duration = 3.0", "duration = 0.4")
+        .replace("profile_interval = 0.5", "profile_interval = 0.2")
+        .replace("bins = 8", "bins = 6");
+    let case = parse_case(&text, Path::new("short.toml")).unwrap();
+    let run = |threads: usize| {
+        let dir = tempfile::tempdir().unwrap();
+        let opts = RunOptions {
+            out: dir.path().to_path_buf(),
+            resume: false,
+            progress: false,
+            stop_after_windows: None,
+        };
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run_dem(&case, &text, &opts).unwrap())
+    };
+    let one = run(1);
+    let two = run(2);
+    assert_eq!(one.dataset.rows, two.dataset.rows);
+    assert_eq!(one.state.samples, two.state.samples);
+}

@@ -399,6 +399,18 @@ mod tests {
     use std::path::Path;
 
     #[test]
+    fn full_size_case_places_every_sphere() {
+        use crate::chute::case::PERIODIC_CHUTE_TOML;
+        let case = parse_case(PERIODIC_CHUTE_TOML, Path::new("periodic_chute.toml")).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(case.seed);
+        let (placed, geo, base) = place_flowing(&case, &mut rng).unwrap();
+        assert_eq!(placed.len(), 4641 + 1455 + 119);
+        assert!(!base.is_empty() && geo.box_height > geo.z_place_hi);
+        let g = tilted_gravity(&case);
+        assert!((g[0].atan2(-g[2]).to_degrees() - 20.0).abs() < 1e-12);
+    }
+
+    #[test]
     fn placement_has_no_overlap_and_is_reproducible() {
         let mut case = parse_case(DEMO_TOML, Path::new("demo.toml")).unwrap();
         case.species[0].count = 300;
