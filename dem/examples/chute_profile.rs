@@ -5,9 +5,10 @@
 //! streamwise temperature <(vx - <vx>)^2> of the flowing spheres by centre layer).
 //!
 //! ```sh
-//! cargo run --release -p segflow-dem --example chute_profile -- [relax_s] [sample_s] [out.csv]
+//! cargo run --release -p segflow-dem --example chute_profile -- [relax_s] [sample_s] [out.csv] [liggghts-cap]
 //! ```
-//! Defaults: 1 s of relaxation, 2 s of sampling (400 snapshots, one every 385 steps).
+//! Defaults: 1 s of relaxation, 2 s of sampling (400 snapshots, one every 385 steps), Coulomb
+//! cap on the total tangential force (`liggghts-cap`: on the spring only, as LIGGGHTS).
 
 use dem::setup::chute::{ChuteSetup, chute_builder, chute_data};
 use std::fmt::Write as _;
@@ -29,7 +30,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let relax: f64 = args.get(1).map_or(Ok(1.0), |a| a.parse())?;
     let sample: f64 = args.get(2).map_or(Ok(2.0), |a| a.parse())?;
     let out = args.get(3).cloned();
-    let setup = ChuteSetup::default();
+    let mut setup = ChuteSetup::default();
+    if args.get(4).is_some_and(|a| a == "liggghts-cap") {
+        setup.coulomb_cap = dem::CoulombCap::Spring;
+    }
     let data = chute_data(1, 1)?;
     let mut sys = chute_builder(&data, &setup)?.build()?;
     let n_relax = (relax / setup.dt).round() as u64;

@@ -10,7 +10,7 @@
 //! partition, is recomputed deterministically).
 
 use crate::boundary::SimBox;
-use crate::contact::{ContactLaw, NormalModel, PlasticMemory, RollingModel};
+use crate::contact::{ContactLaw, CoulombCap, NormalModel, PlasticMemory, RollingModel};
 use crate::detection::grid::Grid;
 use crate::detection::verlet::{self, PairList, Partition};
 use crate::error::{DemError, Result};
@@ -260,6 +260,10 @@ impl System {
             RollingModel::ConstantTorque => 1,
         });
         w.u8(self.law.limit_force as u8);
+        w.u8(match self.law.coulomb_cap {
+            CoulombCap::Total => 0,
+            CoulombCap::Spring => 1,
+        });
         w.len(self.materials.len());
         for m in self.materials.materials() {
             material_fields(m).iter().for_each(|v| w.f64(*v));
@@ -423,11 +427,17 @@ impl System {
             RollingModel::ConstantTorque
         };
         let limit_force = r.bool()?;
+        let coulomb_cap = if r.u8()? == 0 {
+            CoulombCap::Total
+        } else {
+            CoulombCap::Spring
+        };
         let law = ContactLaw {
             normal,
             tangential_damping,
             rolling,
             limit_force,
+            coulomb_cap,
         };
         let nm = r.len("materials")?;
         let mut mats = Vec::with_capacity(nm);

@@ -47,7 +47,7 @@ pub mod system;
 pub mod walls;
 
 pub use boundary::SimBox;
-pub use contact::{ContactLaw, NormalModel, RollingModel};
+pub use contact::{ContactLaw, CoulombCap, NormalModel, RollingModel};
 pub use error::{DemError, Result};
 pub use material::{Material, MaterialId, MaterialTable};
 pub use observe::{CheckpointWriter, Energy, EnergyRecorder, Observer};

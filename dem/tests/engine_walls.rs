@@ -168,3 +168,43 @@ fn wall_particles_follow_prescribed_motion_and_ignore_each_other() {
     assert_eq!(s.velocity[1], s.velocity[1]);
     assert!(s.is_wall.iter().all(|&w| w));
 }
+
+/// With LIGGGHTS' cap (spring only, damping while sticking) the total tangential force
+/// exceeds Coulomb's limit at the first steps of a fast sliding contact: the tangential
+/// impulse is larger than mu J_n. The default cap (total force) gives mu J_n (test above).
+#[test]
+fn liggghts_spring_cap_exceeds_coulomb_limit_in_fast_sliding() {
+    let r = 1e-3;
+    let mu = 0.1;
+    let mat = Material::new(7e10, 0.25, 2500.0)
+        .with_restitution(0.7)
+        .with_friction(mu);
+    let mut law = ContactLaw::hertz_restitution();
+    law.limit_force = true;
+    law.coulomb_cap = dem::CoulombCap::Spring;
+    let mut b = SystemBuilder::new(SimBox::new(
+        [-0.1, -0.1, -0.01],
+        [0.1, 0.1, 0.1],
+        [false; 3],
+    ));
+    let m = b.material(mat).unwrap();
+    b.contact_law(law)
+        .time_step(2e-9)
+        .add_plane(Plane::fixed([0.0; 3], [0.0, 0.0, 1.0], m));
+    b.add_sphere(Sphere::new([0.0, 0.0, r + 4e-9], r, m).with_velocity([3.0, 0.0, -1.0]));
+    let mut sys = b.build().unwrap();
+    while sys.particles().position[0].z >= r {
+        sys.step().unwrap();
+    }
+    while sys.particles().position[0].z < r {
+        sys.step().unwrap();
+    }
+    let v = sys.particles().velocity[0];
+    let jn_over_m = v.z + 1.0;
+    let excess = (3.0 - v.x) / (mu * jn_over_m) - 1.0;
+    eprintln!(
+        "LIGGGHTS cap: tangential impulse exceeds mu J_n by {:.2} %",
+        100.0 * excess
+    );
+    assert!(excess > 0.01, "excess {excess}");
+}

@@ -15,6 +15,7 @@ pub use geometry::ContactGeometry;
 pub use history::{PlasticMemory, TangentialHistory};
 pub use normal::NormalModel;
 pub use rolling::RollingModel;
+pub use tangential::CoulombCap;
 
 use crate::error::{DemError, Result, invalid};
 use crate::material::PairMaterial;
@@ -35,6 +36,8 @@ pub struct ContactLaw {
     /// LIGGGHTS, whose target restitution includes the small tensile force), on for the
     /// seed's `elastic` model.
     pub limit_force: bool,
+    /// What the Coulomb limit caps (default: the total tangential force).
+    pub coulomb_cap: CoulombCap,
 }
 
 impl ContactLaw {
@@ -45,6 +48,7 @@ impl ContactLaw {
             tangential_damping: false,
             rolling: RollingModel::None,
             limit_force: true,
+            coulomb_cap: CoulombCap::Total,
         }
     }
 
@@ -55,17 +59,20 @@ impl ContactLaw {
             tangential_damping: false,
             rolling: RollingModel::None,
             limit_force: true,
+            coulomb_cap: CoulombCap::Total,
         }
     }
 
     /// LIGGGHTS' `model hertz tangential history` with its defaults (tangential damping on,
-    /// limitForce off).
+    /// limitForce off), except that the Coulomb limit caps the total tangential force; set
+    /// `coulomb_cap = CoulombCap::Spring` for LIGGGHTS' exact tangential law.
     pub fn hertz_restitution() -> Self {
         Self {
             normal: NormalModel::HertzRestitution,
             tangential_damping: true,
             rolling: RollingModel::None,
             limit_force: false,
+            coulomb_cap: CoulombCap::Total,
         }
     }
 
@@ -79,6 +86,7 @@ impl ContactLaw {
             tangential_damping: false,
             rolling: RollingModel::None,
             limit_force: false,
+            coulomb_cap: CoulombCap::Total,
         }
     }
 
@@ -176,7 +184,15 @@ pub fn evaluate(
             (kt, gt)
         }
     };
-    let t = tangential::tangential_force(g, spring, kt, gamma_t, pm.friction * fnorm.abs(), dt);
+    let t = tangential::tangential_force(
+        g,
+        spring,
+        kt,
+        gamma_t,
+        pm.friction * fnorm.abs(),
+        dt,
+        law.coulomb_cap,
+    );
     let ft = t.force;
     let nxf = g.normal.cross(&ft);
     let mut torque_i = nxf * (-g.arm_i);

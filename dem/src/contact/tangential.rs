@@ -16,6 +16,19 @@
 use super::geometry::ContactGeometry;
 use nalgebra::Vector3;
 
+/// What the Coulomb limit caps when the tangential law has viscous damping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum CoulombCap {
+    /// The total tangential force (spring + damping) never exceeds `mu |F_n|` (LAMMPS
+    /// `pair granular`; default).
+    #[default]
+    Total,
+    /// Only the spring is capped; damping is added while sticking and dropped while sliding
+    /// (LIGGGHTS `tangential history`), so the total may exceed `mu |F_n|` briefly.
+    Spring,
+}
+
 /// Result of the tangential force evaluation.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct TangentialOut {
@@ -35,6 +48,7 @@ pub(crate) fn tangential_force(
     gamma_t: f64,
     f_limit: f64,
     dt: f64,
+    cap: CoulombCap,
 ) -> TangentialOut {
     let n = g.normal;
     let mut ft = *spring;
@@ -50,6 +64,19 @@ pub(crate) fn tangential_force(
         };
     }
     ft -= g.tangential_velocity * (kt * dt);
+    if cap == CoulombCap::Spring {
+        let f2 = ft.norm_squared();
+        return if f2 > f_limit * f_limit {
+            ft *= f_limit / f2.sqrt();
+            *spring = ft;
+            TangentialOut { force: ft }
+        } else {
+            *spring = ft;
+            TangentialOut {
+                force: ft - g.tangential_velocity * gamma_t,
+            }
+        };
+    }
     let total = ft - g.tangential_velocity * gamma_t;
     let f2 = total.norm_squared();
     if f2 > f_limit * f_limit {

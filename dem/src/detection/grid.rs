@@ -48,21 +48,23 @@ impl Level {
         }
     }
 
-    /// Cell coordinates of `x` (periodic axes wrap, others clamp).
+    /// Cell coordinates of `x`, clamped to the grid (positions are wrapped into the box along
+    /// periodic axes before the grid is used, so clamping only absorbs round-off there).
     #[inline(always)]
     pub fn coords(&self, sbox: &SimBox, x: &Vector3<f64>) -> [usize; 3] {
         let mut c = [0usize; 3];
         for k in 0..3 {
             let f = ((x[k] - sbox.lo[k]) / self.width[k]).floor();
             let n = self.dims[k] as i64;
-            let ci = f as i64;
-            c[k] = if sbox.periodic[k] {
-                ci.rem_euclid(n) as usize
-            } else {
-                ci.clamp(0, n - 1) as usize
-            };
+            c[k] = (f as i64).clamp(0, n - 1) as usize;
         }
         c
+    }
+
+    /// Whether every periodic axis has at least 3 cells, so that each cell of a stencil is
+    /// one definite periodic image (see [`Level::stencil`]).
+    pub fn images_exact(&self, sbox: &SimBox) -> bool {
+        (0..3).all(|k| !sbox.periodic[k] || self.dims[k] >= 3)
     }
 
     /// Linear cell index (x slowest, so contiguous index ranges are slabs in x).
@@ -76,36 +78,55 @@ impl Level {
         self.dims[0] * self.dims[1] * self.dims[2]
     }
 
-    /// The distinct cells adjacent to (and including) cell `c`; returns how many were written.
+    /// The distinct cells adjacent to (and including) cell `c`, with the periodic image
+    /// shift index of each (`(s_x+1)*9 + (s_y+1)*3 + (s_z+1)`, `s = -1` when the neighbour
+    /// cell was reached by wrapping below 0, `+1` above `n - 1`; exact only when
+    /// [`Level::images_exact`]); returns how many were written.
     #[inline]
-    pub fn stencil(&self, sbox: &SimBox, c: [usize; 3], out: &mut [u32; 27]) -> usize {
-        let mut axis: [[usize; 3]; 3] = [[0; 3]; 3];
+    pub fn stencil(
+        &self,
+        sbox: &SimBox,
+        c: [usize; 3],
+        out: &mut [u32; 27],
+        shift: &mut [u8; 27],
+    ) -> usize {
+        let mut axis: [[(usize, u8); 3]; 3] = [[(0, 1); 3]; 3];
         let mut na = [0usize; 3];
         for k in 0..3 {
             let n = self.dims[k] as i64;
             let mut m = 0;
             for o in -1i64..=1 {
                 let v = c[k] as i64 + o;
-                let w = if sbox.periodic[k] {
-                    v.rem_euclid(n)
+                let (w, s) = if sbox.periodic[k] {
+                    (
+                        v.rem_euclid(n),
+                        if v < 0 {
+                            0u8
+                        } else if v >= n {
+                            2
+                        } else {
+                            1
+                        },
+                    )
                 } else if v < 0 || v >= n {
                     continue;
                 } else {
-                    v
+                    (v, 1)
                 };
                 let w = w as usize;
-                if !axis[k][..m].contains(&w) {
-                    axis[k][m] = w;
+                if !axis[k][..m].iter().any(|e| e.0 == w) {
+                    axis[k][m] = (w, s);
                     m += 1;
                 }
             }
             na[k] = m;
         }
         let mut cnt = 0;
-        for &a in &axis[0][..na[0]] {
-            for &b in &axis[1][..na[1]] {
-                for &cc in &axis[2][..na[2]] {
+        for &(a, sa) in &axis[0][..na[0]] {
+            for &(b, sb) in &axis[1][..na[1]] {
+                for &(cc, sc) in &axis[2][..na[2]] {
                     out[cnt] = self.linear([a, b, cc]) as u32;
+                    shift[cnt] = sa * 9 + sb * 3 + sc;
                     cnt += 1;
                 }
             }
@@ -219,7 +240,9 @@ mod tests {
         let l = &g.levels[0];
         assert_eq!(l.dims[1], 1);
         let mut st = [0u32; 27];
-        let n = l.stencil(&sbox, [0, 0, 0], &mut st);
+        let mut sh = [0u8; 27];
+        let n = l.stencil(&sbox, [0, 0, 0], &mut st, &mut sh);
+        assert!(!l.images_exact(&sbox));
         // x: 3 distinct (periodic), y: 1 (single cell), z: 2 (non-periodic edge)
         assert_eq!(n, 6);
         let mut v = st[..n].to_vec();

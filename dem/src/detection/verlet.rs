@@ -102,6 +102,7 @@ pub(crate) fn find_pairs(
     let n = pos.len();
     let is_wall = |k: usize| matches!(kind[k], ParticleKind::Wall { .. });
     let n_levels = grid.levels.len();
+    let shifts = shift_table(sbox);
     let chunks: Vec<(KeyedPairs, KeyedPairs)> = (0..n.div_ceil(BUILD_CHUNK))
         .into_par_iter()
         .map(|c| {
@@ -109,7 +110,9 @@ pub(crate) fn find_pairs(
             let mut cross: Vec<(u64, u8)> = Vec::new();
             let mut row: Vec<(u32, u8)> = Vec::with_capacity(32);
             let mut st = [0u32; 27];
+            let mut sh = [0u8; 27];
             let mut ns = 0usize;
+            let mut exact = false;
             let mut last_cell = (usize::MAX, usize::MAX);
             for i in c * BUILD_CHUNK..((c + 1) * BUILD_CHUNK).min(n) {
                 let li = grid.level_of[i] as usize;
@@ -117,22 +120,29 @@ pub(crate) fn find_pairs(
                 let cc = level.coords(sbox, &pos[i]);
                 let cell = (li, level.linear(cc));
                 if cell != last_cell {
-                    ns = level.stencil(sbox, cc, &mut st);
+                    ns = level.stencil(sbox, cc, &mut st, &mut sh);
+                    exact = level.images_exact(sbox);
                     last_cell = cell;
                 }
                 let wi = is_wall(i);
                 let ri = radius[i] + skin;
                 let xi = pos[i];
                 row.clear();
-                for &nc in &st[..ns] {
+                for (&nc, &cs) in st[..ns].iter().zip(&sh[..ns]) {
                     let items = level.cell_items(nc);
                     let from = items.partition_point(|&j| j as usize <= i);
+                    // each stencil cell is one periodic image when the grid is wide enough
+                    let xs = xi - shifts[cs as usize];
                     for &ju in &items[from..] {
                         let j = ju as usize;
                         if wi && is_wall(j) {
                             continue;
                         }
-                        let (d2, s) = image(&xi, &pos[j], &l, per);
+                        let (d2, s) = if exact {
+                            ((xs - pos[j]).norm_squared(), cs)
+                        } else {
+                            image(&xi, &pos[j], &l, per)
+                        };
                         let cut = ri + radius[j];
                         if d2 < cut * cut {
                             row.push((ju, s));
@@ -145,7 +155,8 @@ pub(crate) fn find_pairs(
                 for big in &grid.levels[li + 1..n_levels] {
                     let cb = big.coords(sbox, &xi);
                     let mut sb = [0u32; 27];
-                    let nb = big.stencil(sbox, cb, &mut sb);
+                    let mut shb = [0u8; 27];
+                    let nb = big.stencil(sbox, cb, &mut sb, &mut shb);
                     for &bc in &sb[..nb] {
                         for &ju in big.cell_items(bc) {
                             let j = ju as usize;

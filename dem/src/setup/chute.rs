@@ -9,7 +9,7 @@
 
 use super::lammps_data::LammpsData;
 use crate::SimBox;
-use crate::contact::ContactLaw;
+use crate::contact::{ContactLaw, CoulombCap};
 use crate::error::Result;
 use crate::material::Material;
 use crate::particles::Sphere;
@@ -36,11 +36,13 @@ pub struct ChuteSetup {
     pub restitution: f64,
     /// Friction coefficient.
     pub friction: f64,
+    /// What the Coulomb limit caps (LIGGGHTS: the spring only; our default: the total).
+    pub coulomb_cap: CoulombCap,
 }
 
 impl Default for ChuteSetup {
     /// The benchmark values: 24 degrees, dt = 1.3e-5 s, skin 1 mm, E = 5 MPa, nu = 0.3,
-    /// e = 0.5, mu = 0.5.
+    /// e = 0.5, mu = 0.5, Coulomb cap on the total tangential force.
     fn default() -> Self {
         Self {
             angle_deg: 24.0,
@@ -50,6 +52,7 @@ impl Default for ChuteSetup {
             poisson_ratio: 0.3,
             restitution: 0.5,
             friction: 0.5,
+            coulomb_cap: CoulombCap::Total,
         }
     }
 }
@@ -69,7 +72,9 @@ pub fn chute_builder(data: &LammpsData, setup: &ChuteSetup) -> Result<SystemBuil
             .with_friction(setup.friction),
     )?;
     let a = setup.angle_deg.to_radians();
-    b.contact_law(ContactLaw::hertz_restitution())
+    let mut law = ContactLaw::hertz_restitution();
+    law.coulomb_cap = setup.coulomb_cap;
+    b.contact_law(law)
         .gravity([9.81 * a.sin(), 0.0, -9.81 * a.cos()])
         .time_step(setup.dt)
         .skin(setup.skin)

@@ -52,6 +52,31 @@ pub struct DemBenchRun {
     pub neighbour_builds: u64,
     /// Centre-of-mass streamwise velocity of the flowing spheres at the end [m/s].
     pub vx_cm: f64,
+    /// CPU time (user + system) of the process during the timed steps [s] (Linux; NaN
+    /// elsewhere).
+    pub cpu_seconds: f64,
+    /// `cpu_seconds / (threads x seconds)`: below ~0.95 the run did not get its cores (a
+    /// busy machine), and the figure underestimates the engine.
+    pub cpu_efficiency: f64,
+}
+
+/// User + system CPU time of this process [s], from /proc/self/stat (USER_HZ = 100).
+fn process_cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // fields after the parenthesised command name; utime and stime are fields 14 and 15
+    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else {
+        return f64::NAN;
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    match (
+        f.get(11).and_then(|v| v.parse::<f64>().ok()),
+        f.get(12).and_then(|v| v.parse::<f64>().ok()),
+    ) {
+        (Some(u), Some(s)) => (u + s) / 100.0,
+        _ => f64::NAN,
+    }
 }
 
 /// Runs `segflow bench dem`.
@@ -67,7 +92,7 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
             threads.push(all);
         }
     }
-    if threads.iter().any(|&t| t == 0) {
+    if threads.contains(&0) {
         return Err(UsageError("--threads must be >= 1".into()).into());
     }
     let data = chute_data(args.tile as usize, args.tile as usize)
@@ -84,9 +109,11 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
                 .context("building the chute")?;
             sys.run(args.warmup, &mut []).context("warm-up")?;
             let b0 = sys.neighbour_builds();
+            let c0 = process_cpu_seconds();
             let t0 = Instant::now();
             sys.run(args.steps, &mut []).context("timed run")?;
             let seconds = t0.elapsed().as_secs_f64();
+            let cpu_seconds = process_cpu_seconds() - c0;
             let p = sys.particles();
             let (mut mv, mut m) = (0.0, 0.0);
             for k in 0..p.len() {
@@ -103,6 +130,8 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
                 particle_steps_per_s: p.len() as f64 * args.steps as f64 / seconds,
                 neighbour_builds: sys.neighbour_builds() - b0,
                 vx_cm: mv / m,
+                cpu_seconds,
+                cpu_efficiency: cpu_seconds / (t as f64 * seconds),
             })
         })?;
         runs.push(r);
@@ -119,6 +148,7 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
             "per thread".into(),
             "list builds".into(),
             "vx_cm (m/s)".into(),
+            "cpu efficiency".into(),
         ]];
         for r in &runs {
             rows.push(vec![
@@ -130,6 +160,7 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
                 format!("{:.3e}", r.particle_steps_per_s / r.threads as f64),
                 r.neighbour_builds.to_string(),
                 format!("{:.4}", r.vx_cm),
+                format!("{:.2}", r.cpu_efficiency),
             ]);
         }
         print!("{}", table(&rows));
