@@ -101,7 +101,7 @@ fn out_of_range_values_exit_2_with_the_allowed_range() {
         "2",
     ]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("[0, 1]"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("[-1, 1]"));
 
     let out = segflow(&["pegs", "s-curve", "--d-eff-max", "1.2"]);
     assert_eq!(out.status.code(), Some(2));

@@ -155,7 +155,7 @@ fn rolling_acceleration_rescales_every_trial_exactly() {
 }
 
 #[test]
-fn speed_carryover_shortens_every_trial_and_full_carryover_is_unhindered() {
+fn speed_carryover_shortens_every_trial_rebound_lengthens_it_and_full_carryover_is_unhindered() {
     let g = PegGeometry::table9_experiment(6.0e-3);
     let times = |e: f64| {
         let m = walk(
@@ -168,11 +168,17 @@ fn speed_carryover_shortens_every_trial_and_full_carryover_is_unhindered() {
     let (_, t3) = times(0.3);
     let (_, t7) = times(0.7);
     let (tu, t1) = times(1.0);
+    let (_, tb) = times(-0.5);
     for i in 0..t0.len() {
         // Common random numbers: the path is the same, only the speed differs.
         assert_eq!(t0[i].collisions, t7[i].collisions);
         assert!(t3[i].exit_time <= t0[i].exit_time * (1.0 + 1e-12));
         assert!(t7[i].exit_time <= t3[i].exit_time * (1.0 + 1e-12));
+        // A rebound up the incline costs time.
+        assert!(tb[i].exit_time >= t0[i].exit_time * (1.0 - 1e-12));
+        if t0[i].collisions > 0 {
+            assert!(tb[i].exit_time > t0[i].exit_time);
+        }
         // A particle that never loses speed exits at the unhindered time, pegs or not.
         assert!((t1[i].exit_time / tu - 1.0).abs() < 1e-9);
     }

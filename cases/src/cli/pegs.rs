@@ -119,7 +119,8 @@ pub enum ReleaseArg {
 /// The walk-model effects (all off by default).
 #[derive(Debug, Clone, Args)]
 pub struct EffectArgs {
-    /// speed_carryover e in [0, 1]: fraction of the streamwise speed kept after a collision.
+    /// speed_carryover e in [-1, 1]: fraction of the streamwise speed kept after a collision
+    /// (negative: rebound up the incline).
     #[arg(long)]
     pub speed_carryover: Option<f64>,
     /// rolling_acceleration k in [0.05, 1]: a = k g sin(theta) instead of 5/7.
@@ -398,9 +399,57 @@ pub struct CompareArgs {
     /// Also write the report (with every DEM trial) as JSON to this file (atomically).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Take the DEM trials from a report written by an earlier `--out` (same spacings)
+    /// instead of running the DEM again.
+    #[arg(long)]
+    pub dem_results: Option<PathBuf>,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The part of a saved `compare` report that `--dem-results` reads.
+#[derive(Debug, serde::Deserialize)]
+struct SavedCompare {
+    rows: Vec<SavedRow>,
+}
+
+/// One saved spacing.
+#[derive(Debug, serde::Deserialize)]
+struct SavedRow {
+    spacing: f64,
+    trials: Vec<DemTrial>,
+}
+
+fn load_dem_results(
+    path: &std::path::Path,
+    spacings: &[f64],
+) -> anyhow::Result<Vec<Vec<DemTrial>>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let saved: SavedCompare = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "parsing {} (a `segflow pegs compare --out` report)",
+            path.display()
+        )
+    })?;
+    spacings
+        .iter()
+        .map(|&s| {
+            saved
+                .rows
+                .iter()
+                .find(|r| (r.spacing - s).abs() <= 1e-12 * s.abs().max(1.0))
+                .map(|r| r.trials.clone())
+                .ok_or_else(|| {
+                    UsageError(format!(
+                        "invalid --dem-results: {} holds no spacing {s} m",
+                        path.display()
+                    ))
+                    .into()
+                })
+        })
+        .collect()
 }
 
 /// Runs `segflow pegs`.
@@ -979,7 +1028,10 @@ fn run_compare(a: CompareArgs) -> anyhow::Result<()> {
         cases.push(case);
     }
     let mut dem = Vec::new();
-    for case in &cases {
+    if let Some(path) = &a.dem_results {
+        dem = load_dem_results(path, &a.spacings)?;
+    }
+    for case in cases.iter().skip(dem.len()) {
         let trials = case.run(a.trials, a.seed).map_err(usage_or_failure)?;
         eprintln!(
             "DEM 2S = {:.2} mm (d_eff {:.3}): {} trials done",

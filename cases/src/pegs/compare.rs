@@ -10,6 +10,21 @@ use super::walk::WalkModel;
 use rand::Rng;
 use serde::Serialize;
 
+/// Resolution (in units of the unhindered time) to which scaled exit times are rounded
+/// before a K-S test of walk against DEM. Both distributions hold an atom at the unhindered
+/// time (particles in a free lane); the DEM's sits 3.8e-5 above the walk's (the Hertz
+/// overlap with the base), and without rounding `D` would measure that offset (0.52 at
+/// d_eff = 0.2, where half the trials are free) instead of the distributions.
+pub const KS_RESOLUTION: f64 = 1e-3;
+
+/// Rounds `values` to multiples of `resolution`.
+pub fn quantize(values: &[f64], resolution: f64) -> Vec<f64> {
+    values
+        .iter()
+        .map(|v| (v / resolution).round() * resolution)
+        .collect()
+}
+
 /// The DEM trials that exited, as a fit target (scaled exit times, the DEM's release point).
 pub fn dem_target(case: &DemPegCase, trials: &[DemTrial]) -> Result<Target, PegsError> {
     let tu = case.unhindered_time();
@@ -35,7 +50,7 @@ pub fn dem_target(case: &DemPegCase, trials: &[DemTrial]) -> Result<Target, Pegs
 pub struct WalkDemComparison {
     /// `d_eff` of the device.
     pub d_eff: f64,
-    /// Two-sample K-S test, walk against DEM.
+    /// Two-sample K-S test, walk against DEM, on times rounded to [`KS_RESOLUTION`].
     pub ks: KsTest,
     /// First Wasserstein distance of the scaled exit times.
     pub wasserstein: f64,
@@ -71,7 +86,10 @@ pub fn walk_against_dem(
     let n = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     Ok(WalkDemComparison {
         d_eff: case.lattice.d_eff(),
-        ks: ks_two_sample(&scaled, &scaled_exit_times)?,
+        ks: ks_two_sample(
+            &quantize(&scaled, KS_RESOLUTION),
+            &quantize(&scaled_exit_times, KS_RESOLUTION),
+        )?,
         wasserstein: wasserstein1(&scaled, &scaled_exit_times)?,
         walk_mean_scaled_exit_time: n(&scaled),
         dem_mean_scaled_exit_time: n(&scaled_exit_times),

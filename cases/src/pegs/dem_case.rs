@@ -105,7 +105,7 @@ impl DemPegConfig {
 }
 
 /// What one DEM trial produced.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct DemTrial {
     /// Time from release to the exit line (s); `None` when the particle had not left after
     /// `max_scaled_time` unhindered times.

@@ -14,9 +14,12 @@ use serde::Serialize;
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum WalkEffect {
-    /// `speed_carryover` `e` (dimensionless, [0, 1]): after striking a peg the particle keeps
+    /// `speed_carryover` `e` (dimensionless, [-1, 1]): after striking a peg the particle keeps
     /// the fraction `e` of its streamwise speed, `v+ = e v-`, instead of restarting from rest
-    /// (`e = 0`, the seed). `e = 1` means the pegs only deflect and never slow the particle.
+    /// (`e = 0`, the seed). `e = 1` means the pegs only deflect and never slow the particle;
+    /// `e < 0` is a rebound up the incline (the particle climbs back, stops and rolls down
+    /// again, `t = (sqrt(v0^2 + 2 a l) - v0) / a` holds for `v0 < 0`; the upstream row is not
+    /// tested during the excursion).
     SpeedCarryover,
     /// `rolling_acceleration` `k` (dimensionless, [0.05, 1]): the streamwise acceleration is
     /// `a = k g sin(theta)` instead of the rolling-sphere `k = 5/7` (the seed). `k = 1` is
@@ -58,7 +61,7 @@ impl WalkEffect {
     /// Inclusive bounds `(min, max)` of the effect's parameter.
     pub fn bounds(self) -> (f64, f64) {
         match self {
-            WalkEffect::SpeedCarryover => (0.0, 1.0),
+            WalkEffect::SpeedCarryover => (-1.0, 1.0),
             WalkEffect::RollingAcceleration => (0.05, 1.0),
             WalkEffect::LateralSpread => (0.1, 10.0),
             WalkEffect::TransverseJitter => (0.0, 2.0),

@@ -86,7 +86,8 @@ pub struct TargetComparison {
     pub target_mean_exit_time: f64,
     /// Relative difference `(walk - target) / target` of the means.
     pub relative_difference: f64,
-    /// Two-sample K-S statistic against a [`Target::Distribution`] (None for a mean).
+    /// Two-sample K-S statistic against a [`Target::Distribution`] (None for a mean), on
+    /// times rounded to [`super::compare::KS_RESOLUTION`].
     pub ks_statistic: Option<f64>,
     /// Its asymptotic p-value.
     pub ks_p_value: Option<f64>,
@@ -168,7 +169,8 @@ pub fn compare(
                 } => {
                     let tu = model.unhindered_time();
                     let scaled: Vec<f64> = out.iter().map(|o| o.exit_time / tu).collect();
-                    let ks = ks_two_sample(&scaled, scaled_exit_times)?;
+                    let q = |v: &[f64]| super::compare::quantize(v, super::compare::KS_RESOLUTION);
+                    let ks = ks_two_sample(&q(&scaled), &q(scaled_exit_times))?;
                     let w1 = wasserstein1(&scaled, scaled_exit_times)?;
                     let nt = scaled_exit_times.len() as f64;
                     let (target_scaled_mean, _) = mean_std(scaled_exit_times);
