@@ -9,7 +9,7 @@ use std::path::PathBuf;
 #[derive(Debug, Args)]
 pub struct DemoArgs {
     /// Output folder (created).
-    #[arg(long, default_value = "segflow-demo")]
+    #[arg(long, default_value = "segflow-out/demo")]
     pub out: PathBuf,
     /// Continue an interrupted demo from `OUT/checkpoint.bin`.
     #[arg(long)]
