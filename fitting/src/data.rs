@@ -22,7 +22,7 @@
 //! code = "segflow-dem"
 //! ```
 //!
-//! The CSV has the columns `t` [s], `y` [m above the base, centre of a bin], `c` (bin average),
+//! The CSV has the columns `t` (s), `y` [m above the base, centre of a bin], `c` (bin average),
 //! `c_err` (one standard deviation), `gamma_dot` [1/s] and optionally `T` [m^2/s^2, granular
 //! temperature], `vx` [m/s, mean streamwise velocity], `phi` (solid volume fraction). The bins
 //! are equal and tile `[0, height]`; every time carries the same bins; the earliest time is the
@@ -40,9 +40,9 @@ pub type Provenance = toml::Table;
 /// One row of the profile CSV: one bin at one time.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Row {
-    /// Time since the start of the flow [s], `>= 0`.
+    /// Time since the start of the flow (s), `>= 0`.
     pub t: f64,
-    /// Bin centre, height above the base [m], in `[0, height]`.
+    /// Bin centre, height above the base (m), in `[0, height]`.
     pub y: f64,
     /// Bin-averaged small-species volume fraction (dimensionless; noise may push it slightly
     /// outside `[0, 1]`).
@@ -70,13 +70,13 @@ pub struct Dataset {
     pub name: String,
     /// One-line description.
     pub description: String,
-    /// Diameter of the small species [m], `> 0`.
+    /// Diameter of the small species (m), `> 0`.
     pub d_small: f64,
-    /// Diameter of the large species [m], `> d_small`.
+    /// Diameter of the large species (m), `> d_small`.
     pub d_large: f64,
     /// Depth-averaged small-species volume fraction, in `(0, 1)`.
     pub c_mean: f64,
-    /// Depth of the flowing layer [m], `> 0`.
+    /// Depth of the flowing layer (m), `> 0`.
     pub height: f64,
     /// The profile rows, in file order.
     pub rows: Vec<Row>,
@@ -224,9 +224,9 @@ pub enum DataError {
 /// Index 0 in time is the initial condition (the earliest time); it is not fitted.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Profiles {
-    /// The distinct times, ascending [s]; `times[0]` is the initial profile.
+    /// The distinct times, ascending (s); `times[0]` is the initial profile.
     pub times: Vec<f64>,
-    /// Bin centres, ascending [m].
+    /// Bin centres, ascending (m).
     pub y: Vec<f64>,
     /// `c[time][bin]`.
     pub c: Vec<Vec<f64>>,

@@ -109,7 +109,8 @@ pub struct ParamEstimate {
 /// A closed-form prediction with its propagated uncertainty.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Prediction {
-    /// Value; `None` where undefined (no net segregation, `[beta + (1-c) alpha] <= 0`).
+    /// Value; `None` where undefined (no net segregation, `[beta + (1-c) alpha] <= 0`, or a
+    /// non-positive mean velocity for `L_crit`).
     pub value: Option<f64>,
     /// Delta-method standard error.
     pub std_err: Option<f64>,
@@ -121,11 +122,11 @@ pub struct Prediction {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[allow(non_snake_case)]
 pub struct Predictions {
-    /// Segregation time [s].
+    /// Segregation time (s).
     pub t_S: Prediction,
     /// Critical forcing frequency [1/s].
     pub f_crit: Prediction,
-    /// Critical chute length [m].
+    /// Critical chute length (m).
     pub L_crit: Prediction,
     /// How `L_crit` was obtained: `vx` (mean of the dataset's velocity) or `height`.
     pub l_crit_from: String,
@@ -384,7 +385,8 @@ fn summarise(
     }
 }
 
-/// `t_S`, `f_crit`, `L_crit` from named parameter values (see the module documentation).
+/// `t_S`, `f_crit`, `L_crit` from named parameter values through `continuum::theory`
+/// (see the module documentation).
 fn closed_form(
     dataset: &Dataset,
     profiles: &Profiles,
@@ -395,18 +397,29 @@ fn closed_form(
     let beta = get("beta").unwrap_or(0.0);
     let alpha = get("alpha").unwrap_or(0.0);
     let k_d = get("k_D").unwrap_or(continuum::model::DEFAULT_K_D);
-    let dbar = dataset.d_small / dataset.d_large;
     let gbar = profiles.gamma_dot.iter().sum::<f64>() / profiles.gamma_dot.len() as f64;
-    let strength = beta + (1.0 - dataset.c_mean) * alpha;
-    if !(strength > 0.0 && gbar > 0.0) {
-        return [None, None, None];
-    }
-    let t_s = 1.0 / (k_d * strength * (1.0 - dbar) * gbar);
-    let l_crit = match &profiles.vx {
-        Some(vx) => vx.iter().sum::<f64>() / vx.len() as f64 * t_s,
-        None => dataset.height / (2.0 * k_d * strength * (1.0 - dbar)),
+    let theory = continuum::theory::ChuteTheory {
+        beta,
+        alpha,
+        c: dataset.c_mean,
+        dbar: dataset.d_small / dataset.d_large,
+        gamma_dot: gbar,
     };
-    [Some(t_s), Some(1.0 / t_s), Some(l_crit)]
+    let Ok(t_s) = theory.segregation_time_with_kd(k_d) else {
+        return [None, None, None];
+    };
+    let l_crit = match &profiles.vx {
+        Some(vx) => {
+            let u_avg = vx.iter().sum::<f64>() / vx.len() as f64;
+            (u_avg > 0.0).then_some(u_avg * t_s)
+        }
+        // The source's 50 H / [...] assumes k_D = 0.01; L_crit scales as 1 / k_D.
+        None => theory
+            .critical_length_from_height(dataset.height)
+            .ok()
+            .map(|l| l * continuum::model::DEFAULT_K_D / k_d),
+    };
+    [Some(t_s), Some(1.0 / t_s), l_crit]
 }
 
 fn predictions(

@@ -1,30 +1,49 @@
 //! # segflow-fitting: fit, diagnose, improve
 //!
-//! Fits the continuum segregation model to measured or simulated profiles, shows where it
-//! fails and which physical effect is missing.
+//! Fits the continuum segregation model (crate `continuum`) to measured or simulated depth
+//! profiles `c(y, t)`, shows where the fit fails and which physical effect is missing, adds
+//! it and shows the error fall. Method and statistics: docs/fitting.md.
 //!
-//! - [`data`]: datasets (`dataset.toml` + profile CSV), loaded and checked.
+//! - [`data`]: [`Dataset`] (`dataset.toml` + profile CSV), loaded and checked with located
+//!   errors ([`DataError`]), written atomically; [`Profiles`] is the gridded view.
+//! - [`fit`]: [`fit_model`] gives a [`Fit`]: estimates with standard errors and 95 %
+//!   intervals, correlations, chi^2, AIC, BIC, and t_S, f_crit, L_crit with uncertainty.
+//! - [`mod@diagnose`]: [`diagnose()`] gives a [`Diagnosis`] (residual analysis, candidate effects
+//!   ranked by delta AIC with likelihood-ratio tests, verdict); [`diagnose_auto`] loops until
+//!   `adequate` or `unexplained`. [`Library`] holds the candidates, user effects included.
+//! - [`residuals`], [`stats`]: systematic regions in words, runs tests, correlations.
+//! - [`engine`], [`lm`], [`problem`]: the multi-start bounded Levenberg-Marquardt (an argmin
+//!   `Solver`) behind the fits, independent of the physics ([`problem::Forward`]).
+//! - [`plot`]: SVG pictures; [`synth`]: seeded synthetic datasets.
+//!
+//! ```no_run
+//! use fitting::{Dataset, DiagnoseOptions, diagnose};
+//! let data = Dataset::load(std::path::Path::new("tests/data/shared-asymmetric")).unwrap();
+//! let d = diagnose(&data, &continuum::Model::linear(), &DiagnoseOptions::default()).unwrap();
+//! println!("{}", d.summary); // add `asymmetric`: ...
+//! for region in &d.residuals.regions {
+//!     println!("{}", region.text); // near the base (y < 0.35 H ...), the model has too few ...
+//! }
+//! ```
 
 // Dense numerical kernels index several arrays with the same loop variable.
 #![allow(clippy::needless_range_loop)]
 
 pub mod data;
-
-pub use data::{DataError, Dataset, Profiles, Row};
+pub mod diagnose;
 pub mod engine;
 pub mod fit;
 mod linalg;
 pub mod lm;
+pub mod plot;
 pub mod problem;
 pub mod residuals;
 pub mod stats;
+pub mod synth;
 
-pub use fit::{Fit, FitError, FitOptions, fit_model};
-pub use problem::ContinuumForward;
-pub mod diagnose;
-
+pub use data::{DataError, Dataset, Profiles, Row};
 pub use diagnose::{
     AutoDiagnosis, DiagnoseOptions, Diagnosis, Library, Verdict, diagnose, diagnose_auto,
 };
-pub mod plot;
-pub mod synth;
+pub use fit::{Fit, FitError, FitOptions, fit_model};
+pub use problem::ContinuumForward;

@@ -182,7 +182,7 @@ pub struct ContinuumForward {
     pub model: continuum::Model,
     /// Mixture, flow and initial profile.
     pub problem: continuum::Problem,
-    /// Fitted times minus the initial time [s].
+    /// Fitted times minus the initial time (s).
     pub times: Vec<f64>,
     /// Solver settings.
     pub options: continuum::SolverOptions,

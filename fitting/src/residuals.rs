@@ -22,17 +22,17 @@ pub const REGION_Z: f64 = 4.0;
 /// A region of the `(y, t)` plane where the residuals are systematic.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Region {
-    /// Lower edge of the region [m].
+    /// Lower edge of the region (m).
     pub y_lo: f64,
-    /// Upper edge [m].
+    /// Upper edge (m).
     pub y_hi: f64,
-    /// First time [s].
+    /// First time (s).
     pub t_lo: f64,
-    /// Last time [s].
+    /// Last time (s).
     pub t_hi: f64,
     /// Number of residuals in it.
     pub n: usize,
-    /// Mean residual [c_err].
+    /// Mean residual (c_err).
     pub mean_residual: f64,
     /// `sum r / sqrt(n)`.
     pub z: f64,
@@ -56,9 +56,9 @@ pub struct Correlation {
 /// The residual analysis of one fit.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ResidualAnalysis {
-    /// Fitted times [s].
+    /// Fitted times (s).
     pub times: Vec<f64>,
-    /// Bin centres [m].
+    /// Bin centres (m).
     pub y: Vec<f64>,
     /// `map[time][bin]`: residuals in units of `c_err`.
     pub map: Vec<Vec<f64>>,

@@ -17,19 +17,19 @@ use rand::{Rng, SeedableRng};
 pub struct SynthSpec {
     /// Dataset name.
     pub name: String,
-    /// Small diameter [m].
+    /// Small diameter (m).
     pub d_small: f64,
-    /// Large diameter [m].
+    /// Large diameter (m).
     pub d_large: f64,
     /// Mean small fraction of the well-mixed start.
     pub c_mean: f64,
-    /// Layer depth [m].
+    /// Layer depth (m).
     pub height: f64,
     /// Shear rate per bin [1/s] (its length sets the number of bins).
     pub gamma_dot: Vec<f64>,
     /// Granular temperature per bin [m^2/s^2], if the data should carry it.
     pub temperature: Option<Vec<f64>>,
-    /// Output times after the start [s] (the start, t = 0, is added).
+    /// Output times after the start (s) (the start, t = 0, is added).
     pub times: Vec<f64>,
     /// Standard deviation of the noise (also written as `c_err`).
     pub noise_sigma: f64,
