@@ -168,8 +168,8 @@ impl Default for SolverOptions {
     fn default() -> SolverOptions {
         SolverOptions {
             cells_per_bin: 5,
-            rtol: 1e-5,
-            atol: 1e-7,
+            rtol: 3e-5,
+            atol: 3e-7,
             fixed_step: None,
             initial_step: None,
             max_step: f64::INFINITY,
