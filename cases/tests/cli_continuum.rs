@@ -19,7 +19,15 @@ fn json(out: &std::process::Output) -> serde_json::Value {
 #[test]
 fn predict_reproduces_tables_7_and_8() {
     let base = [
-        "predict", "--beta", "2.0", "--alpha", "2.1", "--c", "0.7467", "--size-ratio", "0.4286",
+        "predict",
+        "--beta",
+        "2.0",
+        "--alpha",
+        "2.1",
+        "--c",
+        "0.7467",
+        "--size-ratio",
+        "0.4286",
     ];
     let out = segflow()
         .args(base)
@@ -52,7 +60,15 @@ fn predict_reproduces_tables_7_and_8() {
 fn predict_rejects_out_of_range_input_with_usage_error() {
     let out = segflow()
         .args([
-            "predict", "--beta", "2", "--c", "1.5", "--size-ratio", "0.5", "--shear-rate", "10",
+            "predict",
+            "--beta",
+            "2",
+            "--c",
+            "1.5",
+            "--size-ratio",
+            "0.5",
+            "--shear-rate",
+            "10",
         ])
         .output()
         .unwrap();
@@ -124,7 +140,11 @@ fn solve_writes_profiles_and_the_chute_field() {
         .output()
         .unwrap();
     assert!(out.status.success());
-    assert!(std::fs::read_to_string(&other).unwrap().starts_with("t,y,c\n"));
+    assert!(
+        std::fs::read_to_string(&other)
+            .unwrap()
+            .starts_with("t,y,c\n")
+    );
 }
 
 #[test]
@@ -142,7 +162,11 @@ fn solve_errors_name_file_line_field_and_range() {
         err.contains("bad.toml, line 6") && err.contains("[flow] height") && err.contains("> 0"),
         "{err}"
     );
-    std::fs::write(&model, MODEL.replace("d_large = 0.004", "d_large = 0.004\ncolour = 1")).unwrap();
+    std::fs::write(
+        &model,
+        MODEL.replace("d_large = 0.004", "d_large = 0.004\ncolour = 1"),
+    )
+    .unwrap();
     let out = segflow()
         .args(["solve", model.to_str().unwrap()])
         .output()
@@ -155,8 +179,15 @@ fn solve_errors_name_file_line_field_and_range() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("saturaton") && err.contains("local_shear_diffusion"), "{err}");
-    std::fs::write(&model, MODEL.replace("beta = 3.0", "beta = 3.0, alpha = 1.0")).unwrap();
+    assert!(
+        err.contains("saturaton") && err.contains("local_shear_diffusion"),
+        "{err}"
+    );
+    std::fs::write(
+        &model,
+        MODEL.replace("beta = 3.0", "beta = 3.0, alpha = 1.0"),
+    )
+    .unwrap();
     let out = segflow()
         .args(["solve", model.to_str().unwrap()])
         .output()
