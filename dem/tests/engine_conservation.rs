@@ -123,3 +123,35 @@ fn energy_is_conserved_without_damping_and_friction() {
     assert!(contacts_seen > 0, "the test must include collisions");
     assert!(worst < 1e-6, "energy deviation {worst:e}");
 }
+
+/// Energy bookkeeping of one damped head-on collision: the dissipated energy equals the
+/// kinetic energy lost, `(1 - e^2) 1/2 m* v^2`, once the spheres have separated.
+#[test]
+fn dissipated_energy_of_a_collision() {
+    let r = 1e-3;
+    let mut b = SystemBuilder::new(SimBox::new([-0.01; 3], [0.01; 3], [false; 3]));
+    let m = b
+        .material(Material::new(5e6, 0.3, 2500.0).with_restitution(0.5))
+        .unwrap();
+    b.contact_law(ContactLaw::hertz_restitution())
+        .time_step(1e-7);
+    let v = 1.0;
+    b.add_sphere(Sphere::new([-r - 1e-6, 0.0, 0.0], r, m).with_velocity([0.5 * v, 0.0, 0.0]));
+    b.add_sphere(Sphere::new([r + 1e-6, 0.0, 0.0], r, m).with_velocity([-0.5 * v, 0.0, 0.0]));
+    let mut sys = b.build().unwrap();
+    let e0 = sys.energy();
+    assert!(e0.dissipated.abs() < 1e-18 && e0.elastic == 0.0);
+    sys.run(5_000, &mut []).unwrap(); // contact lasts 2.9e-4 s = 2,900 steps
+    let p = sys.particles();
+    let vrel = p.velocity[sys.index_of(1)].x - p.velocity[sys.index_of(0)].x;
+    let e = vrel / v; // relative velocity before was -v
+    let e1 = sys.energy();
+    assert_eq!(e1.elastic, 0.0, "separated");
+    let lost = (1.0 - e * e) * e0.kinetic;
+    assert!(
+        (e1.dissipated - lost).abs() < 1e-9 * e0.kinetic,
+        "dissipated {} vs {lost}",
+        e1.dissipated
+    );
+    assert!((e - 0.5).abs() < 1e-3, "e = {e}");
+}
