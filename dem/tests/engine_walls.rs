@@ -208,3 +208,55 @@ fn liggghts_spring_cap_exceeds_coulomb_limit_in_fast_sliding() {
     );
     assert!(excess > 0.01, "excess {excess}");
 }
+
+/// Rolling resistance (constant directional torque `mu_r R |F_n|`): a sphere rolling on a
+/// plane decelerates at `5/7 mu_r g` (rigid body: `m dv/dt = -F_t`, `I dw/dt = F_t R - M`,
+/// `v = w R`). Off by default: without it the sphere keeps rolling.
+#[test]
+fn rolling_resistance_decelerates_at_five_sevenths_mu_r_g() {
+    let r: f64 = 1e-3;
+    let g = 9.81;
+    for (mu_r, on) in [(0.05, true), (0.05, false)] {
+        let mat = Material::new(5e6, 0.3, 2500.0)
+            .with_restitution(0.5)
+            .with_friction(0.5)
+            .with_rolling_friction(mu_r);
+        let mut law = ContactLaw::hertz_restitution();
+        if on {
+            law.rolling = dem::RollingModel::ConstantTorque;
+        }
+        let mut b = SystemBuilder::new(SimBox::new(
+            [-1.0, -0.01, -0.01],
+            [1.0, 0.01, 0.01],
+            [false; 3],
+        ));
+        let m = b.material(mat).unwrap();
+        b.contact_law(law)
+            .gravity([0.0, 0.0, -g])
+            .time_step(1e-5)
+            .add_plane(Plane::fixed([0.0; 3], [0.0, 0.0, 1.0], m));
+        let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        let e_star = 5e6 / (2.0 * (1.0 - 0.09));
+        let alpha = (mass * g / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+        let v0 = 0.1;
+        let arm = r - 0.5 * alpha;
+        b.add_sphere(
+            Sphere::new([0.0, 0.0, r - alpha], r, m)
+                .with_velocity([v0, 0.0, 0.0])
+                .with_angular_velocity([0.0, v0 / arm, 0.0]),
+        );
+        let mut sys = b.build().unwrap();
+        sys.run(10_000, &mut []).unwrap(); // 0.1 s
+        let v = sys.particles().velocity[0].x;
+        let expected = if on {
+            v0 - 5.0 / 7.0 * mu_r * g * sys.time()
+        } else {
+            v0
+        };
+        eprintln!("rolling resistance {on}: v = {v:.5}, expected {expected:.5}");
+        assert!(
+            (v - expected).abs() < 0.02 * (v0 - expected).max(0.01 * v0),
+            "v = {v}, expected {expected}"
+        );
+    }
+}
