@@ -258,15 +258,15 @@ fn layered_lattice_gives_exact_rows_and_time_block_errors() {
         );
         assert!(se > 0.005);
         // Shear rate and temperature in the interior of the small part.
-        for b in 1..3 {
+        for (b, row) in rows.iter().enumerate().take(3).skip(1) {
             assert!(
-                (rows[b].gamma_dot - gd).abs() < 1e-9,
+                (row.gamma_dot - gd).abs() < 1e-9,
                 "bin {b}: {}",
-                rows[b].gamma_dot
+                row.gamma_dot
             );
-            let t = rows[b].temperature.unwrap();
+            let t = row.temperature.unwrap();
             assert!((t - sx * sx / 3.0).abs() < 1e-12, "bin {b}: T {t}");
-            assert!((rows[b].phi.unwrap() - PI / 6.0).abs() < 1e-12);
+            assert!((row.phi.unwrap() - PI / 6.0).abs() < 1e-12);
         }
     }
     // Written and read back.
