@@ -36,8 +36,8 @@ pub struct FitOptions {
     /// Continuum solver settings (the reported fit and its statistics use these).
     pub solver: SolverOptions,
     /// Solver settings of the coarse model used for screening and the first polishing
-    /// (default: about 24 cells over the depth, `rtol = 1e-3`); `None` uses `solver`
-    /// throughout.
+    /// (default: about 24 cells over the depth, `rtol = 1e-3`, no Richardson extrapolation);
+    /// `None` uses `solver` throughout.
     pub coarse_solver: Option<SolverOptions>,
     /// Multi-start least-squares settings.
     pub engine: EngineOptions,
@@ -51,6 +51,7 @@ impl Default for FitOptions {
                 cells_per_bin: 0,
                 rtol: 1e-3,
                 atol: 1e-5,
+                extrapolate: false,
                 ..SolverOptions::default()
             }),
             engine: EngineOptions::default(),
