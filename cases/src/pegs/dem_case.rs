@@ -14,7 +14,7 @@
 //!   column of single spheres is the same thing for a 1 mm peg.
 //! - The lattice is the walk's ([`super::geometry`]): rows `H_p = 2S sin(pi/3)` apart, odd
 //!   rows shifted by `S`. The box is periodic across (`columns` lattice periods, default 1;
-//!   the seed's box is 52 mm, 5 periods, which changes nothing for one particle) and along the flow over one lattice period
+//!   the seed's box is 52 mm, 5 periods, which changes nothing for one particle) and along the flow over one lattice period (more where the engine's cut-off needs it)
 //!   `2 H_p`: a single particle in a perfect lattice sees the same pegs, and its unwrapped
 //!   streamwise position measures the distance travelled. This keeps a trial at a few
 //!   hundred wall spheres instead of the whole device.
@@ -76,7 +76,8 @@ pub struct DemPegConfig {
     pub geometry: PegGeometry,
     /// Lattice periods across the periodic box (width `columns 2S`), in [1, 1000]; default 1
     /// (a single particle in a perfect lattice sees the same pegs for any width: 1 and 5
-    /// columns give exit times equal to 1e-8; one column is 5 times cheaper).
+    /// columns give exit times equal to 1e-8; one column is 5 times cheaper). Raised
+    /// automatically where the box would be narrower than twice the engine's cut-off.
     pub columns: usize,
     /// Material.
     pub material: DemMaterial,
@@ -129,6 +130,11 @@ pub struct DemPegCase {
     pub x_release: f64,
     /// Time step (s).
     pub dt: f64,
+    /// Lattice periods across the box actually used: `columns`, raised where needed so that
+    /// the box is wider than twice the engine's neighbour cut-off.
+    pub columns_used: usize,
+    /// Lattice periods `2 H_p` along the box, likewise at least 1.
+    pub periods_along: usize,
 }
 
 impl DemPegCase {
@@ -172,11 +178,24 @@ impl DemPegCase {
             .sqrt()
             .max(0.05);
         let t_c = 2.87 * (mass * mass / (r_star * e_star * e_star * v)).powf(0.2);
+        // The engine refuses periodic lengths below twice its cut-off
+        // (2 R_max + skin, skin = R_min / 2 by default); 5% margin.
+        let (r_max, r_min) = (
+            lattice.particle_radius.max(lattice.peg_radius),
+            lattice.particle_radius.min(lattice.peg_radius),
+        );
+        let need = 2.1 * (2.0 * r_max + 0.5 * r_min);
+        let columns_used = config
+            .columns
+            .max((need / lattice.geometry.spacing).ceil() as usize);
+        let periods_along = ((need / (2.0 * lattice.row_spacing)).ceil() as usize).max(1);
         Ok(Self {
             config,
             lattice,
             x_release,
             dt: (0.25 * t_r).min(t_c / 50.0),
+            columns_used,
+            periods_along,
         })
     }
 
@@ -214,8 +233,8 @@ impl DemPegCase {
         let lat = &self.lattice;
         let cfg = &self.config;
         let (rp, rg) = (lat.particle_radius, lat.peg_radius);
-        let lx = 2.0 * lat.row_spacing;
-        let ly = cfg.columns as f64 * lat.geometry.spacing;
+        let lx = self.periods_along as f64 * 2.0 * lat.row_spacing;
+        let ly = self.columns_used as f64 * lat.geometry.spacing;
         let lid = cfg.lid_factor * 2.0 * rp;
         let sbox = SimBox::new([0.0, 0.0, -rg], [lx, ly, lid + rg], [true, true, false]);
         let mut b = SystemBuilder::new(sbox);
@@ -239,10 +258,10 @@ impl DemPegCase {
         let dz = cfg.peg_sphere_spacing * rg;
         let j_lo = -((rp / dz).floor() as i64);
         let j_hi = ((lid - rp) / dz).ceil() as i64;
-        for row in 0..2usize {
+        for row in 0..2 * self.periods_along {
             let x = row as f64 * lat.row_spacing;
             let off = lat.row_offset(row);
-            for col in 0..cfg.columns {
+            for col in 0..self.columns_used {
                 let y = (off + col as f64 * lat.geometry.spacing).rem_euclid(ly);
                 for j in j_lo..=j_hi {
                     let z = rp + j as f64 * dz;
@@ -250,8 +269,8 @@ impl DemPegCase {
                 }
             }
         }
-        // The first row of the device is the even row at box x = 2 H_p (= 0): release just
-        // downstream of the odd row at box x = H_p.
+        // The first row of the device is the even row at box x = lx (= 0): release just
+        // downstream of the odd row at box x = lx - H_p.
         let first_row = lx;
         let x0 = first_row + self.x_release;
         let id = b.add_sphere(Sphere::new([x0, y0.rem_euclid(ly), rp], rp, mat));
