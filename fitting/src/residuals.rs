@@ -239,11 +239,15 @@ fn find_regions(profiles: &Profiles, map: &[Vec<f64>], height: f64) -> Vec<Regio
             let when = if r.windows.0 == 0 && r.windows.1 == wins.len() - 1 {
                 "at all times".to_string()
             } else if r.windows.0 == 0 {
-                format!("up to t = {t_hi} s")
+                format!("up to t = {} s", fmt_time(t_hi))
             } else if r.windows.1 == wins.len() - 1 {
-                format!("from t = {t_lo} s on")
+                format!("from t = {} s on", fmt_time(t_lo))
             } else {
-                format!("between t = {t_lo} and {t_hi} s")
+                format!(
+                    "between t = {} and {} s",
+                    fmt_time(t_lo),
+                    fmt_time(t_hi)
+                )
             };
             let positive = r.sum >= 0.0;
             let mean = r.sum / r.n as f64;
@@ -275,8 +279,31 @@ fn find_regions(profiles: &Profiles, map: &[Vec<f64>], height: f64) -> Vec<Regio
     regions
 }
 
+/// A time for the region texts: four significant digits, no trailing zeros
+/// (`180`, `6.603`, `0.01234`), so DEM output times do not print with 16 digits.
+fn fmt_time(t: f64) -> String {
+    if t == 0.0 || !t.is_finite() {
+        return format!("{t}");
+    }
+    let digits = (3 - t.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{t:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn region_times_print_four_significant_digits() {
+        assert_eq!(super::fmt_time(180.0), "180");
+        assert_eq!(super::fmt_time(6.602529867531748), "6.603");
+        assert_eq!(super::fmt_time(0.012345), "0.01235");
+        assert_eq!(super::fmt_time(2400.0), "2400");
+    }
+
     use super::*;
 
     fn profiles(nt: usize, nb: usize) -> Profiles {
