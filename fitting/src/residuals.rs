@@ -243,11 +243,7 @@ fn find_regions(profiles: &Profiles, map: &[Vec<f64>], height: f64) -> Vec<Regio
             } else if r.windows.1 == wins.len() - 1 {
                 format!("from t = {} s on", fmt_time(t_lo))
             } else {
-                format!(
-                    "between t = {} and {} s",
-                    fmt_time(t_lo),
-                    fmt_time(t_hi)
-                )
+                format!("between t = {} and {} s", fmt_time(t_lo), fmt_time(t_hi))
             };
             let positive = r.sum >= 0.0;
             let mean = r.sum / r.n as f64;
