@@ -6,7 +6,7 @@
 //! term; the standard library cannot explain them (verdict `unexplained`); with the effect
 //! added to the library the diagnosis suggests it and the error falls to the noise.
 //!
-//! Run: `cargo run --release -p segflow-fitting --example custom_effect`
+//! Run: `cargo run --release -p segflow-fitting --example fit_custom_effect`
 
 use continuum::{Effect, Model, ParamSpec, Site};
 use fitting::synth::{SynthSpec, synthesize};
