@@ -90,11 +90,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let fit = run.final_fit();
     for p in &fit.params {
+        let interval = match p.ci95 {
+            Some([lo, hi]) => format!("[{lo:.4}, {hi:.4}]"),
+            None => "none (at a bound)".to_string(),
+        };
         println!(
-            "   {} = {:.4} (95% interval {:?}; truth {})",
+            "   {} = {:.4} (95% interval {interval}; truth {})",
             p.name,
             p.value,
-            p.ci95,
             if p.name == "beta" { 2.0 } else { 1.0 }
         );
     }
