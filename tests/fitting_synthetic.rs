@@ -34,18 +34,7 @@ impl Effect for WallLift {
 }
 
 fn spec(name: &str, seed: u64) -> SynthSpec {
-    SynthSpec {
-        name: name.into(),
-        d_small: 0.002,
-        d_large: 0.004,
-        c_mean: 0.5,
-        height: 0.03,
-        gamma_dot: vec![20.0; 20],
-        temperature: None,
-        times: (1..=12).map(|i| 20.0 * i as f64).collect(),
-        noise_sigma: 0.015,
-        seed,
-    }
+    SynthSpec::reference_layout(name, seed)
 }
 
 #[test]

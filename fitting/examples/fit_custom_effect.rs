@@ -46,18 +46,7 @@ impl Effect for WallLift {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Data with the hidden term: beta = 2, lambda = 1, noise 0.015.
     let truth = Model::linear().with_effect(Box::new(WallLift))?;
-    let spec = SynthSpec {
-        name: "wall-lift-demo".into(),
-        d_small: 0.002,
-        d_large: 0.004,
-        c_mean: 0.5,
-        height: 0.03,
-        gamma_dot: vec![20.0; 20],
-        temperature: None,
-        times: (1..=12).map(|i| 20.0 * i as f64).collect(),
-        noise_sigma: 0.015,
-        seed: 42,
-    };
+    let spec = SynthSpec::reference_layout("wall-lift-demo", 42);
     let data = synthesize(&truth, &[2.0, 1.0], &spec)?;
 
     println!("1. the standard library alone (--auto):");

@@ -37,6 +37,25 @@ pub struct SynthSpec {
     pub seed: u64,
 }
 
+impl SynthSpec {
+    /// The layout of the reference datasets: 2 and 4 mm spheres, c_mean = 0.5, a 30 mm layer in
+    /// 20 bins at a uniform 20 1/s, profiles every 20 s up to 240 s, noise 0.015.
+    pub fn reference_layout(name: &str, seed: u64) -> SynthSpec {
+        SynthSpec {
+            name: name.into(),
+            d_small: 0.002,
+            d_large: 0.004,
+            c_mean: 0.5,
+            height: 0.03,
+            gamma_dot: vec![20.0; 20],
+            temperature: None,
+            times: (1..=12).map(|i| 20.0 * i as f64).collect(),
+            noise_sigma: 0.015,
+            seed,
+        }
+    }
+}
+
 /// One standard normal draw (Box-Muller).
 fn normal(rng: &mut rand_chacha::ChaCha8Rng) -> f64 {
     let u1: f64 = rng.random();
