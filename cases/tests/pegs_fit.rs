@@ -168,3 +168,61 @@ fn bootstrap_intervals_cover_a_known_acceleration() {
     );
     assert!((i.value - 0.5).abs() < 0.05, "{i:?}");
 }
+
+#[test]
+fn curvature_error_of_the_acceleration_matches_its_closed_form() {
+    use cases::pegs::curvature_errors;
+    // Without speed carryover every leg starts from rest, so with common random numbers the
+    // walk's times scale exactly as sqrt(k0 / k): m(k) = m0 sqrt(k0 / k). A mean target
+    // with sigma gives chi^2 = ((m(k) - m) / sigma)^2, whose curvature at the optimum is
+    // 2 m'(k)^2 / sigma^2 with m'(k) = -m / (2k): se = sqrt(2 / H) = 2 k sigma / m.
+    let g = PegGeometry::table9_experiment(4.88e-3);
+    let k_true = 0.5;
+    let truth = WalkEffects::none().with(WalkEffect::RollingAcceleration, Some(k_true));
+    let m = compare(
+        &[Target::Mean {
+            geometry: g,
+            mean_exit_time: 1.0,
+            sigma: 1.0,
+        }],
+        Reading::default(),
+        truth,
+        2000,
+        9,
+    )
+    .unwrap()[0]
+        .walk_mean_exit_time;
+    let sigma = 0.05 * m;
+    let targets = vec![Target::Mean {
+        geometry: g,
+        mean_exit_time: m,
+        sigma,
+    }];
+    let spec = FitSpec {
+        free: vec![WalkEffect::RollingAcceleration],
+        fixed: WalkEffects::none(),
+        reading: Reading::default(),
+        trials: 2000,
+        seed: 9,
+        max_evaluations: 120,
+    };
+    let fit = fit_effects(&targets, &spec).unwrap();
+    let k = fit.parameters[0].1;
+    assert!((k - k_true).abs() < 1e-3, "k = {k}");
+    assert!(fit.objective < 1e-4, "{}", fit.objective);
+    let c = curvature_errors(&targets, &spec, &fit, 0.02).unwrap();
+    let se = c.standard_errors[0].expect("interior optimum has a curvature error");
+    let want = 2.0 * k * sigma / m;
+    assert!(
+        (se / want - 1.0).abs() < 0.02,
+        "se {se}, closed form {want}"
+    );
+    assert!(c.note.is_none(), "{:?}", c.note);
+    // A parameter fitted onto its bound gets no curvature error.
+    let on_bound = cases::pegs::EffectFit {
+        parameters: vec![(WalkEffect::RollingAcceleration, 1.0)],
+        ..fit
+    };
+    let c = curvature_errors(&targets, &spec, &on_bound, 0.02).unwrap();
+    assert!(c.standard_errors[0].is_none() && c.note.is_some(), "{c:?}");
+}

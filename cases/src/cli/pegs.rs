@@ -18,7 +18,9 @@ use crate::fsutil::write_atomic;
 use crate::pegs::compare::{
     ParameterInterval, WalkDemComparison, bootstrap_intervals, dem_target, walk_against_dem,
 };
-use crate::pegs::fit::{TABLE10_THEORY, compare, table10_experiment};
+use crate::pegs::fit::{
+    CurvatureErrors, TABLE10_THEORY, compare, curvature_errors, table10_experiment,
+};
 use crate::pegs::{
     CollisionTest, FitSpec, PegGeometry, PegsError, Reading, Release, ReplacementGap, WalkEffect,
     WalkEffects, WalkModel, WalkSummary, compare_readings, fit_effects, s_curve,
@@ -390,9 +392,14 @@ pub struct CompareArgs {
     /// Largest number of objective evaluations of the fit, in [10, 100000].
     #[arg(long, default_value_t = 400)]
     pub max_evaluations: usize,
-    /// Bootstrap resamples for the parameter intervals (0: none), in {0} or [2, 10000].
+    /// Bootstrap resamples for the parameter intervals (0: none), in {0} or [2, 10000]; at
+    /// least 20 for a 2.5-97.5% range that means something.
     #[arg(long, default_value_t = 20)]
     pub bootstrap: usize,
+    /// Finite-difference step of the curvature (Hessian) standard errors, as a fraction of
+    /// each parameter's range, in (0, 0.25].
+    #[arg(long, default_value_t = 0.02)]
+    pub curvature_step: f64,
     /// Seed of DEM releases, walk streams and bootstrap.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -703,6 +710,8 @@ fn run_readings(a: ReadingsArgs) -> anyhow::Result<()> {
 struct Table10Fit {
     free: Vec<&'static str>,
     fit: crate::pegs::EffectFit,
+    /// Standard errors from the curvature of chi^2 (valid for the assumed sigma).
+    curvature: CurvatureErrors,
 }
 
 /// JSON document of `segflow pegs table10`.
@@ -771,9 +780,11 @@ fn run_table10(a: Table10Args) -> anyhow::Result<()> {
             max_evaluations: a.max_evaluations,
         };
         let fit = fit_effects(&targets, &spec).map_err(usage)?;
+        let curvature = curvature_errors(&targets, &spec, &fit, 0.02)?;
         fits.push(Table10Fit {
             free: free.iter().map(|e| e.name()).collect(),
             fit,
+            curvature,
         });
     }
     fits.sort_by(|x, y| x.fit.objective.total_cmp(&y.fit.objective));
@@ -811,6 +822,7 @@ fn run_table10(a: Table10Args) -> anyhow::Result<()> {
     let mut t = vec![vec![
         "free effects".into(),
         "fitted values".into(),
+        "curvature se".into(),
         "chi2 before".into(),
         "chi2 after".into(),
         "4.88 mm (s)".into(),
@@ -823,6 +835,12 @@ fn run_table10(a: Table10Args) -> anyhow::Result<()> {
                 .parameters
                 .iter()
                 .map(|(e, v)| format!("{}={v:.3}", e.name()))
+                .collect::<Vec<_>>()
+                .join(" "),
+            f.curvature
+                .standard_errors
+                .iter()
+                .map(|se| se.map_or("-".into(), |v| format!("{v:.3}")))
                 .collect::<Vec<_>>()
                 .join(" "),
             format!("{:.1}", f.fit.start_objective),
@@ -982,6 +1000,7 @@ struct CompareReport {
     rows: Vec<CompareRow>,
     fit: crate::pegs::EffectFit,
     intervals: Vec<ParameterInterval>,
+    curvature: CurvatureErrors,
 }
 
 fn parse_effect(name: &str) -> anyhow::Result<WalkEffect> {
@@ -1016,6 +1035,13 @@ fn run_compare(a: CompareArgs) -> anyhow::Result<()> {
     }
     if a.spacings.is_empty() {
         return Err(UsageError("invalid --spacings: give at least one spacing".into()).into());
+    }
+    if !(a.curvature_step > 0.0 && a.curvature_step <= 0.25) {
+        return Err(UsageError(format!(
+            "invalid --curvature-step: {} is out of range: allowed (0, 0.25]",
+            a.curvature_step
+        ))
+        .into());
     }
     let free = a
         .fit
@@ -1055,6 +1081,7 @@ fn run_compare(a: CompareArgs) -> anyhow::Result<()> {
         max_evaluations: a.max_evaluations,
     };
     let fit = fit_effects(&targets, &spec).map_err(usage)?;
+    let curvature = curvature_errors(&targets, &spec, &fit, a.curvature_step)?;
     let intervals = if a.bootstrap >= 2 {
         bootstrap_intervals(&targets, &spec, &fit, a.bootstrap, a.seed)?
     } else {
@@ -1092,6 +1119,7 @@ fn run_compare(a: CompareArgs) -> anyhow::Result<()> {
         rows,
         fit,
         intervals,
+        curvature,
     };
     if let Some(path) = &a.out {
         let text = serde_json::to_string_pretty(&report)?;
@@ -1130,18 +1158,36 @@ fn run_compare(a: CompareArgs) -> anyhow::Result<()> {
         "\nfit: objective {:.2} -> {:.2} in {} evaluations",
         report.fit.start_objective, report.fit.objective, report.fit.evaluations
     );
-    for (e, v) in &report.fit.parameters {
+    if let Some(n) = report.intervals.first().map(|i| i.resamples) {
+        println!(
+            "bootstrap: {n} resamples of the DEM samples, 2.5-97.5% range{}",
+            if n < 20 {
+                " (fewer than 20 resamples: indicative only)"
+            } else {
+                ""
+            }
+        );
+    }
+    let c = &report.curvature;
+    for (k, (e, v)) in report.fit.parameters.iter().enumerate() {
         let iv = report.intervals.iter().find(|i| i.effect == *e);
+        let se = match c.standard_errors.get(k).copied().flatten() {
+            Some(se) => format!("curvature se {se:.3}"),
+            None => "curvature se -".into(),
+        };
         match iv {
             Some(i) => println!(
-                "  {} = {v:.3}  (bootstrap 95%: [{:.3}, {:.3}], sd {:.3})",
+                "  {} = {v:.3}  (bootstrap [{:.3}, {:.3}], sd {:.3}; {se})",
                 e.name(),
                 i.lower,
                 i.upper,
                 i.std
             ),
-            None => println!("  {} = {v:.3}", e.name()),
+            None => println!("  {} = {v:.3}  ({se})", e.name()),
         }
+    }
+    if let Some(note) = &c.note {
+        println!("  curvature: {note}");
     }
     Ok(())
 }

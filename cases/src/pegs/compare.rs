@@ -109,6 +109,10 @@ pub struct ParameterInterval {
     pub upper: f64,
     /// Standard deviation of the bootstrap fits.
     pub std: f64,
+    /// Number of bootstrap resamples (below about 20 the 2.5% and 97.5% quantiles are
+    /// interpolated between the two smallest and the two largest refits, and the range is
+    /// only indicative).
+    pub resamples: usize,
 }
 
 /// Bootstrap of an effect fit: every [`Target::Distribution`] sample is resampled with
@@ -182,6 +186,7 @@ pub fn bootstrap_intervals(
                 lower: q(0.025),
                 upper: q(0.975),
                 std: sd,
+                resamples,
             }
         })
         .collect())

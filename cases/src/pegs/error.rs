@@ -38,6 +38,12 @@ pub enum PegsError {
         #[source]
         source: dem::DemError,
     },
+    /// The optimiser (argmin) failed in a way that is not an error of the objective.
+    #[error("effect fit: optimiser failed: {message}")]
+    Optimiser {
+        /// The optimiser's message.
+        message: String,
+    },
     /// A statistic needs at least one sample on each side.
     #[error("{what} needs at least one sample, got none")]
     Empty {
@@ -52,7 +58,7 @@ impl PegsError {
         match self {
             PegsError::OutOfRange { field, .. } => Some(field),
             PegsError::ParticleDoesNotFit { .. } => Some("particle_diameter"),
-            PegsError::Empty { .. } | PegsError::Dem { .. } => None,
+            PegsError::Empty { .. } | PegsError::Dem { .. } | PegsError::Optimiser { .. } => None,
         }
     }
 }

@@ -4,8 +4,13 @@
 //! The objective is evaluated with common random numbers: every evaluation runs the same
 //! trials on the same ChaCha streams, so a change of a parameter changes each trial's
 //! outcome continuously (or flips one of its discrete choices) and never re-draws the noise.
-//! It is minimised by a bounded Nelder-Mead simplex ([`nelder_mead`]) in box-normalised
-//! coordinates, which needs no derivatives (the walk's objective is only piecewise smooth).
+//! It is minimised by argmin's Nelder-Mead simplex (driven by its `Executor`, with an
+//! evaluation budget), which needs no derivatives (the walk's objective is only piecewise
+//! smooth). The box of each effect parameter is mapped onto the real line by MINUIT's
+//! transform ([`to_natural`]), so the simplex moves freely and every point it tries is a
+//! valid parameter. [`curvature_errors`] gives standard errors from the Hessian of the
+//! objective at the optimum; [`super::compare::bootstrap_intervals`] gives intervals from
+//! refits to resampled targets.
 //!
 //! - [`Target::Mean`]: `((m_walk - m) / sigma)^2`, with `m_walk` the walk's mean exit time.
 //! - [`Target::Distribution`]: `n_e (W1 / m)^2`, with `W1` the first Wasserstein distance
@@ -22,7 +27,13 @@ use super::error::PegsError;
 use super::geometry::PegGeometry;
 use super::stats::{ks_two_sample, mean_std, wasserstein1};
 use super::walk::WalkModel;
+use argmin::core::{
+    CostFunction, Executor, IterState, KV, Problem, Solver, State, TerminationReason,
+    TerminationStatus,
+};
+use argmin::solver::neldermead::NelderMead;
 use serde::Serialize;
+use std::sync::Mutex;
 
 /// One thing the walk should reproduce.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -192,9 +203,220 @@ pub fn compare(
         .collect()
 }
 
-/// Fits the free effects of `spec` to `targets`. Two starts (the seed's walk, every free
-/// effect at its neutral value, and the centre of the parameter box) share
-/// `max_evaluations`; each restarts its simplex up to three times from its best point.
+/// Maps an optimiser coordinate `u` (any real) onto the box `[lo, hi]`:
+/// `p = lo + (hi - lo) (1 + sin u) / 2`, the transform MINUIT uses for a parameter with two
+/// bounds (F. James, M. Roos, Comput. Phys. Commun. 10, 343, 1975). Unlike a logistic map
+/// it reaches both bounds at finite `u`, so a fit can start on a bound (`transverse_jitter`
+/// is neutral at 0, its lower bound) and end on one.
+pub fn to_natural(u: f64, (lo, hi): (f64, f64)) -> f64 {
+    lo + (hi - lo) * 0.5 * (1.0 + u.sin())
+}
+
+/// Inverse of [`to_natural`] on `u` in `[-pi/2, pi/2]` (values outside the box are clamped).
+pub fn to_internal(p: f64, (lo, hi): (f64, f64)) -> f64 {
+    (2.0 * (p - lo) / (hi - lo) - 1.0).clamp(-1.0, 1.0).asin()
+}
+
+/// The walk objective as an argmin [`CostFunction`] of the optimiser coordinates `u`
+/// (see [`to_natural`]), with common random numbers: every evaluation runs the walk on the
+/// same `spec.trials` streams of `spec.seed`.
+pub struct WalkObjective<'a> {
+    targets: &'a [Target],
+    spec: &'a FitSpec,
+    bounds: Vec<(f64, f64)>,
+    /// The first error of the objective (argmin's Nelder-Mead cannot pass one on from its
+    /// initial simplex; the cost is then infinite and the error is returned after the run).
+    error: Mutex<Option<PegsError>>,
+}
+
+impl<'a> WalkObjective<'a> {
+    /// The objective of `spec` against `targets`.
+    pub fn new(targets: &'a [Target], spec: &'a FitSpec) -> Self {
+        Self {
+            targets,
+            spec,
+            bounds: spec.free.iter().map(|e| e.bounds()).collect(),
+            error: Mutex::new(None),
+        }
+    }
+
+    /// The free parameters in natural units at optimiser coordinates `u`.
+    pub fn natural(&self, u: &[f64]) -> Vec<f64> {
+        u.iter()
+            .zip(&self.bounds)
+            .map(|(&ui, &b)| to_natural(ui, b))
+            .collect()
+    }
+
+    /// The effects with the free parameters at `p` (natural units), the fixed ones as given.
+    pub fn effects_at(&self, p: &[f64]) -> WalkEffects {
+        self.spec
+            .free
+            .iter()
+            .zip(p)
+            .fold(self.spec.fixed, |acc, (&e, &pi)| acc.with(e, Some(pi)))
+    }
+
+    /// The objective at natural parameters `p`.
+    pub fn value(&self, p: &[f64]) -> Result<f64, PegsError> {
+        Ok(compare(
+            self.targets,
+            self.spec.reading,
+            self.effects_at(p),
+            self.spec.trials,
+            self.spec.seed,
+        )?
+        .iter()
+        .map(|c| c.objective)
+        .sum())
+    }
+
+    fn take_error(&self) -> Option<PegsError> {
+        self.error.lock().map(|mut e| e.take()).unwrap_or(None)
+    }
+}
+
+impl CostFunction for &WalkObjective<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, u: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+        match self.value(&self.natural(u)) {
+            Ok(v) => Ok(v),
+            Err(e) => {
+                if let Ok(mut slot) = self.error.lock() {
+                    slot.get_or_insert(e);
+                }
+                Ok(f64::INFINITY)
+            }
+        }
+    }
+}
+
+/// argmin's [`NelderMead`] with a budget of objective evaluations (argmin stops on
+/// iterations; a shrink step costs `n` evaluations, a reflection one or two), recording the
+/// best objective after every iteration.
+struct BudgetedNelderMead {
+    inner: NelderMead<Vec<f64>, f64>,
+    max_evaluations: u64,
+    history: Vec<f64>,
+}
+
+type NmState = IterState<Vec<f64>, (), (), (), (), f64>;
+
+impl<O> Solver<O, NmState> for BudgetedNelderMead
+where
+    O: CostFunction<Param = Vec<f64>, Output = f64>,
+{
+    fn name(&self) -> &str {
+        "Nelder-Mead with an evaluation budget"
+    }
+
+    fn init(
+        &mut self,
+        problem: &mut Problem<O>,
+        state: NmState,
+    ) -> Result<(NmState, Option<KV>), argmin::core::Error> {
+        let (state, kv) = self.inner.init(problem, state)?;
+        self.history.push(state.get_cost());
+        Ok((state, kv))
+    }
+
+    fn next_iter(
+        &mut self,
+        problem: &mut Problem<O>,
+        state: NmState,
+    ) -> Result<(NmState, Option<KV>), argmin::core::Error> {
+        let (state, kv) = self.inner.next_iter(problem, state)?;
+        self.history.push(state.get_cost());
+        Ok((state, kv))
+    }
+
+    fn terminate(&mut self, state: &NmState) -> TerminationStatus {
+        let inner =
+            <NelderMead<Vec<f64>, f64> as Solver<O, NmState>>::terminate(&mut self.inner, state);
+        if inner.terminated() {
+            return inner;
+        }
+        let used = state.get_func_counts().get("cost_count").copied();
+        if used.unwrap_or(0) + 2 > self.max_evaluations {
+            return TerminationStatus::Terminated(TerminationReason::SolverExit(
+                "evaluation budget spent".into(),
+            ));
+        }
+        TerminationStatus::NotTerminated
+    }
+}
+
+/// One simplex run of [`fit_effects`].
+struct SimplexRun {
+    u: Vec<f64>,
+    f: f64,
+    history: Vec<f64>,
+    evaluations: usize,
+}
+
+/// Absolute tolerance on the standard deviation of the simplex's objective values.
+const SD_TOLERANCE: f64 = 1e-9;
+
+/// Runs argmin's Nelder-Mead (reflection 1, expansion 2, contraction 1/2, shrink 1/2) from
+/// `u0` with an initial simplex of `u0` plus `step` along each coordinate.
+fn simplex_run(
+    objective: &WalkObjective<'_>,
+    u0: &[f64],
+    step: f64,
+    budget: usize,
+) -> Result<SimplexRun, PegsError> {
+    let optimiser = |e: argmin::core::Error| PegsError::Optimiser {
+        message: e.to_string(),
+    };
+    let mut simplex = vec![u0.to_vec()];
+    for i in 0..u0.len() {
+        let mut v = u0.to_vec();
+        v[i] += step;
+        simplex.push(v);
+    }
+    let solver = BudgetedNelderMead {
+        inner: NelderMead::new(simplex)
+            .with_sd_tolerance(SD_TOLERANCE)
+            .map_err(optimiser)?,
+        max_evaluations: budget as u64,
+        history: Vec::new(),
+    };
+    let res = Executor::new(objective, solver)
+        .configure(|s| s.max_iters(budget as u64).counting(true))
+        .run()
+        .map_err(optimiser)?;
+    if let Some(e) = objective.take_error() {
+        return Err(e);
+    }
+    let state = res.state();
+    let evaluations = state
+        .get_func_counts()
+        .get("cost_count")
+        .copied()
+        .unwrap_or(0) as usize;
+    let u = state
+        .get_best_param()
+        .cloned()
+        .ok_or_else(|| PegsError::Optimiser {
+            message: "Nelder-Mead returned no best point".into(),
+        })?;
+    Ok(SimplexRun {
+        u,
+        f: state.get_best_cost(),
+        history: res.solver.history.clone(),
+        evaluations,
+    })
+}
+
+/// Fits the free effects of `spec` to `targets` with argmin's Nelder-Mead simplex on the
+/// optimiser coordinates of [`to_natural`] (no derivatives: the walk's objective is only
+/// piecewise smooth). Two starts, the seed's walk (every free effect at its neutral value)
+/// and the centre of the parameter box, share `max_evaluations` (overrun by at most one
+/// shrink, `n` evaluations); each restarts its simplex up to three times from its best point
+/// with a smaller simplex, since a collapsed simplex can stall short of the minimum of a
+/// piecewise-smooth objective. The better start wins.
 pub fn fit_effects(targets: &[Target], spec: &FitSpec) -> Result<EffectFit, PegsError> {
     if targets.is_empty() {
         return Err(PegsError::Empty { what: "effect fit" });
@@ -204,84 +426,60 @@ pub fn fit_effects(targets: &[Target], spec: &FitSpec) -> Result<EffectFit, Pegs
             what: "effect fit (no free effect)",
         });
     }
-    let bounds: Vec<(f64, f64)> = spec.free.iter().map(|e| e.bounds()).collect();
-    let effects_at = |s: &[f64]| {
-        spec.free
-            .iter()
-            .zip(s)
-            .zip(&bounds)
-            .fold(spec.fixed, |acc, ((&e, &si), &(lo, hi))| {
-                acc.with(e, Some(lo + (hi - lo) * si))
-            })
-    };
-    let objective = |s: &[f64]| -> Result<f64, PegsError> {
-        Ok(
-            compare(targets, spec.reading, effects_at(s), spec.trials, spec.seed)?
-                .iter()
-                .map(|c| c.objective)
-                .sum(),
-        )
-    };
-    let start: Vec<f64> = spec
-        .free
-        .iter()
-        .zip(&bounds)
-        .map(|(e, &(lo, hi))| (e.neutral() - lo) / (hi - lo))
-        .collect();
+    let objective = WalkObjective::new(targets, spec);
+    let n = spec.free.len();
+    let neutral: Vec<f64> = spec.free.iter().map(|e| e.neutral()).collect();
     let before = compare(
         targets,
         spec.reading,
-        effects_at(&start),
+        objective.effects_at(&neutral),
         spec.trials,
         spec.seed,
     )?;
     let start_objective = before.iter().map(|c| c.objective).sum();
-    // Two starts, the seed's walk and the centre of the box, each with up to three restarts
-    // from its best point (a fresh, smaller simplex: the walk's objective is only piecewise
-    // smooth and a collapsed simplex can stall short of the minimum); the better one wins.
-    let centre = vec![0.5; start.len()];
-    let mut best: Option<Minimum> = None;
+    let u_start: Vec<f64> = neutral
+        .iter()
+        .zip(&objective.bounds)
+        .map(|(&p, &b)| to_internal(p, b))
+        .collect();
+    let u_centre = vec![0.0; n];
+    let min_budget = 2 * (n + 1);
+    let mut best: Option<SimplexRun> = None;
     let mut used = 0usize;
-    for x0 in [&start, &centre] {
+    for u0 in [&u_start, &u_centre] {
         let budget = spec.max_evaluations.saturating_sub(used) / if best.is_none() { 2 } else { 1 };
-        if budget < 2 * (start.len() + 1) {
+        if budget < min_budget {
             break;
         }
-        let mut nm = nelder_mead(&objective, x0, 0.25, budget, 1e-9)?;
+        let mut run = simplex_run(&objective, u0, 0.5, budget)?;
         for _ in 0..3 {
-            let left = budget.saturating_sub(nm.evaluations);
-            if left < 2 * (start.len() + 1) {
+            let left = budget.saturating_sub(run.evaluations);
+            if left < min_budget {
                 break;
             }
-            let again = nelder_mead(&objective, &nm.x, 0.1, left, 1e-9)?;
-            let improved = again.f < nm.f - 1e-12 * nm.f.abs().max(1e-300);
-            nm.evaluations += again.evaluations;
+            let again = simplex_run(&objective, &run.u, 0.2, left)?;
+            let improved = again.f < run.f - 1e-12 * run.f.abs().max(1e-300);
+            run.evaluations += again.evaluations;
             if !improved {
                 break;
             }
-            nm.history.extend(again.history);
-            nm.x = again.x;
-            nm.f = again.f;
+            run.history.extend(again.history);
+            run.u = again.u;
+            run.f = again.f;
         }
-        used += nm.evaluations;
+        used += run.evaluations;
         best = match best {
-            Some(b) if b.f <= nm.f => Some(Minimum {
-                evaluations: b.evaluations + nm.evaluations,
-                ..b
-            }),
-            _ => {
-                let mut nm = nm;
-                nm.evaluations = used;
-                Some(nm)
-            }
+            Some(b) if b.f <= run.f => Some(b),
+            _ => Some(run),
         };
     }
-    let nm = best.ok_or(PegsError::OutOfRange {
+    let run = best.ok_or(PegsError::OutOfRange {
         field: "max_evaluations",
         value: spec.max_evaluations as f64,
-        allowed: format!("at least {}", 4 * (start.len() + 1)),
+        allowed: format!("at least {}", 4 * (n + 1)),
     })?;
-    let effects = effects_at(&nm.x);
+    let p = objective.natural(&run.u);
+    let effects = objective.effects_at(&p);
     let after = compare(targets, spec.reading, effects, spec.trials, spec.seed)?;
     Ok(EffectFit {
         parameters: spec
@@ -291,140 +489,163 @@ pub fn fit_effects(targets: &[Target], spec: &FitSpec) -> Result<EffectFit, Pegs
             .collect(),
         effects,
         start_objective,
-        objective: nm.f,
-        history: nm.history,
-        evaluations: nm.evaluations,
+        objective: run.f,
+        history: run.history,
+        evaluations: used,
         before,
         after,
     })
 }
 
-/// Result of [`nelder_mead`].
+/// Standard errors of fitted effects from the curvature of the objective at the optimum.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Minimum {
-    /// Best point found (in [0, 1]^n).
-    pub x: Vec<f64>,
-    /// Objective there.
-    pub f: f64,
-    /// Best objective after each iteration.
-    pub history: Vec<f64>,
-    /// Objective evaluations used.
-    pub evaluations: usize,
+pub struct CurvatureErrors {
+    /// The free effects, in order.
+    pub effects: Vec<WalkEffect>,
+    /// Finite-difference step of each parameter (natural units).
+    pub steps: Vec<f64>,
+    /// Hessian of the objective in natural units over the parameters away from their bounds
+    /// (rows and columns in the order of `effects`, zero for a parameter at a bound).
+    pub hessian: Vec<Vec<f64>>,
+    /// `sqrt(2 [H^-1]_ii)` for each parameter: the change that raises the objective by one
+    /// (a standard error where the objective is a chi^2, [`Target::Mean`]); `None` where the
+    /// parameter is within a step of a bound or `H` is not positive definite.
+    pub standard_errors: Vec<Option<f64>>,
+    /// Why some or all standard errors are missing.
+    pub note: Option<String>,
 }
 
-/// Minimises `f` over the unit box `[0, 1]^n` with the Nelder-Mead simplex (reflection 1,
-/// expansion 2, contraction 1/2, shrink 1/2; Lagarias et al., SIAM J. Optim. 9, 1998), every
-/// trial point clamped into the box. The initial simplex is `x0` plus a step of `step` along
-/// each axis (towards the box interior). Stops after `max_evaluations` evaluations or when
-/// the objective values of the simplex differ by less than `ftol` (absolute) and the simplex
-/// is smaller than `1e-6`.
-pub fn nelder_mead<F>(
-    mut f: F,
-    x0: &[f64],
-    step: f64,
-    max_evaluations: usize,
-    ftol: f64,
-) -> Result<Minimum, PegsError>
-where
-    F: FnMut(&[f64]) -> Result<f64, PegsError>,
-{
-    let n = x0.len();
-    let clamp = |x: Vec<f64>| -> Vec<f64> { x.into_iter().map(|v| v.clamp(0.0, 1.0)).collect() };
-    let mut evaluations = 0usize;
-    let mut eval = |x: &[f64], evaluations: &mut usize| -> Result<f64, PegsError> {
-        *evaluations += 1;
-        let v = f(x)?;
-        Ok(if v.is_finite() { v } else { f64::INFINITY })
-    };
-    let mut simplex: Vec<(Vec<f64>, f64)> = Vec::with_capacity(n + 1);
-    let x0 = clamp(x0.to_vec());
-    let f0 = eval(&x0, &mut evaluations)?;
-    simplex.push((x0.clone(), f0));
-    for i in 0..n {
-        let mut x = x0.clone();
-        x[i] = if x[i] + step <= 1.0 {
-            x[i] + step
-        } else {
-            x[i] - step
-        };
-        let fx = eval(&x, &mut evaluations)?;
-        simplex.push((x, fx));
+/// Curvature errors of `fit`: the Hessian of the objective at the optimum by central
+/// differences with common random numbers (step `relative_step` times the width of each
+/// parameter's box; `1 + 2n + 2n(n-1)` evaluations), inverted by Cholesky over the
+/// parameters that lie more than one step inside their bounds (the others are held at the
+/// optimum; a minimum on a bound has no curvature error). The covariance is `2 H^-1`, exact
+/// for a chi^2 objective. For [`Target::Distribution`] the objective `n_e (W1/m)^2` is not a
+/// log-likelihood, and where the walk cannot reproduce the target (an objective far above
+/// the number of targets) its curvature says how sharply the misfit is defined, not how
+/// well the data fix the parameter: use the bootstrap there
+/// ([`super::compare::bootstrap_intervals`]).
+pub fn curvature_errors(
+    targets: &[Target],
+    spec: &FitSpec,
+    fit: &EffectFit,
+    relative_step: f64,
+) -> Result<CurvatureErrors, PegsError> {
+    if !(relative_step > 0.0 && relative_step <= 0.25) {
+        return Err(PegsError::OutOfRange {
+            field: "relative_step",
+            value: relative_step,
+            allowed: "(0, 0.25]".into(),
+        });
     }
-    let mut history = Vec::new();
-    while evaluations < max_evaluations {
-        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-        history.push(simplex[0].1);
-        let size = simplex
-            .iter()
-            .skip(1)
-            .map(|(x, _)| {
-                x.iter()
-                    .zip(&simplex[0].0)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max)
-            })
-            .fold(0.0, f64::max);
-        if (simplex[n].1 - simplex[0].1).abs() < ftol && size < 1e-6 {
-            break;
+    let objective = WalkObjective::new(targets, spec);
+    let n = spec.free.len();
+    let p0: Vec<f64> = fit.parameters.iter().map(|&(_, v)| v).collect();
+    let steps: Vec<f64> = objective
+        .bounds
+        .iter()
+        .map(|&(lo, hi)| relative_step * (hi - lo))
+        .collect();
+    let inside: Vec<usize> = (0..n)
+        .filter(|&i| {
+            let (lo, hi) = objective.bounds[i];
+            p0[i] - steps[i] >= lo && p0[i] + steps[i] <= hi
+        })
+        .collect();
+    let f0 = objective.value(&p0)?;
+    let at = |moves: &[(usize, f64)]| -> Result<f64, PegsError> {
+        let mut p = p0.clone();
+        for &(i, s) in moves {
+            p[i] += s * steps[i];
         }
-        if size < 1e-9 {
-            break;
+        objective.value(&p)
+    };
+    let mut hessian = vec![vec![0.0; n]; n];
+    for (a, &i) in inside.iter().enumerate() {
+        let (fp, fm) = (at(&[(i, 1.0)])?, at(&[(i, -1.0)])?);
+        hessian[i][i] = (fp - 2.0 * f0 + fm) / (steps[i] * steps[i]);
+        for &j in &inside[..a] {
+            let h = (at(&[(i, 1.0), (j, 1.0)])?
+                - at(&[(i, 1.0), (j, -1.0)])?
+                - at(&[(i, -1.0), (j, 1.0)])?
+                + at(&[(i, -1.0), (j, -1.0)])?)
+                / (4.0 * steps[i] * steps[j]);
+            hessian[i][j] = h;
+            hessian[j][i] = h;
         }
-        let centroid: Vec<f64> = (0..n)
-            .map(|j| simplex[..n].iter().map(|(x, _)| x[j]).sum::<f64>() / n as f64)
-            .collect();
-        let toward = |t: f64| -> Vec<f64> {
-            clamp(
-                centroid
-                    .iter()
-                    .zip(&simplex[n].0)
-                    .map(|(c, w)| c + t * (c - w))
-                    .collect(),
-            )
-        };
-        let xr = toward(1.0);
-        let fr = eval(&xr, &mut evaluations)?;
-        if fr < simplex[0].1 {
-            let xe = toward(2.0);
-            let fe = eval(&xe, &mut evaluations)?;
-            simplex[n] = if fe < fr { (xe, fe) } else { (xr, fr) };
-        } else if fr < simplex[n - 1].1 {
-            simplex[n] = (xr, fr);
-        } else {
-            let (xc, fc) = if fr < simplex[n].1 {
-                let xc = toward(0.5);
-                let fc = eval(&xc, &mut evaluations)?;
-                (xc, fc)
-            } else {
-                let xc = toward(-0.5);
-                let fc = eval(&xc, &mut evaluations)?;
-                (xc, fc)
-            };
-            if fc < simplex[n].1.min(fr) {
-                simplex[n] = (xc, fc);
-            } else {
-                let best = simplex[0].0.clone();
-                for item in simplex.iter_mut().skip(1) {
-                    let xs: Vec<f64> = best
-                        .iter()
-                        .zip(&item.0)
-                        .map(|(b, x)| b + 0.5 * (x - b))
-                        .collect();
-                    let fs = eval(&xs, &mut evaluations)?;
-                    *item = (xs, fs);
+    }
+    let mut standard_errors = vec![None; n];
+    let mut notes = Vec::new();
+    let at_bound: Vec<&str> = (0..n)
+        .filter(|i| !inside.contains(i))
+        .map(|i| spec.free[i].name())
+        .collect();
+    if !at_bound.is_empty() {
+        notes.push(format!(
+            "{} within one step of a bound (minimum on the boundary: no curvature error)",
+            at_bound.join(", ")
+        ));
+    }
+    let sub: Vec<Vec<f64>> = inside
+        .iter()
+        .map(|&i| inside.iter().map(|&j| hessian[i][j]).collect())
+        .collect();
+    match cholesky_inverse_diagonal(&sub) {
+        Some(d) => {
+            for (&i, di) in inside.iter().zip(d) {
+                standard_errors[i] = Some((2.0 * di).sqrt());
+            }
+        }
+        None if !inside.is_empty() => notes.push(
+            "Hessian not positive definite at this step (the common-random-number objective \
+             is piecewise flat on this scale)"
+                .into(),
+        ),
+        None => {}
+    }
+    Ok(CurvatureErrors {
+        effects: spec.free.clone(),
+        steps,
+        hessian,
+        standard_errors,
+        note: (!notes.is_empty()).then(|| notes.join("; ")),
+    })
+}
+
+/// The diagonal of `A^-1` for a symmetric positive definite `A` (Cholesky `A = L L^T`, then
+/// `[A^-1]_ii = sum_k [L^-1]_ki^2`), or `None` when `A` is not positive definite or empty.
+fn cholesky_inverse_diagonal(a: &[Vec<f64>]) -> Option<Vec<f64>> {
+    let n = a.len();
+    if n == 0 {
+        return None;
+    }
+    let mut l = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in 0..=i {
+            let s = a[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
+            if i == j {
+                if !(s.is_finite() && s > 0.0) {
+                    return None;
                 }
+                l[i][i] = s.sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
             }
         }
     }
-    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-    history.push(simplex[0].1);
-    let (x, f) = simplex.swap_remove(0);
-    Ok(Minimum {
-        x,
-        f,
-        history,
-        evaluations,
-    })
+    // Columns of L^-1 by forward substitution.
+    // Entry c is sum_i [L^-1]_ic^2 = [L^-T L^-1]_cc = [A^-1]_cc.
+    let diag = (0..n)
+        .map(|c| {
+            let mut x = vec![0.0; n];
+            for i in c..n {
+                let rhs = if i == c { 1.0 } else { 0.0 };
+                x[i] = (rhs - (c..i).map(|k| l[i][k] * x[k]).sum::<f64>()) / l[i][i];
+            }
+            x.iter().map(|xi| xi * xi).sum()
+        })
+        .collect();
+    Some(diag)
 }
 
 /// The seed's Table 10 measurements on the Table 9 experiment (mean of 30 trials each):
@@ -449,22 +670,79 @@ mod tests {
     use super::*;
 
     #[test]
-    fn nelder_mead_finds_a_quadratic_minimum_and_a_bound() {
-        let m = nelder_mead(
-            |x| Ok((x[0] - 0.3).powi(2) + 10.0 * (x[1] - 0.7).powi(2)),
-            &[0.9, 0.1],
-            0.25,
-            500,
-            1e-14,
-        )
-        .unwrap();
+    fn the_transform_maps_the_real_line_onto_the_box_and_back() {
+        let b = (-1.0, 3.0);
+        for p in [-1.0, -0.3, 0.0, 1.7, 3.0] {
+            let u = to_internal(p, b);
+            assert!((to_natural(u, b) - p).abs() < 1e-12, "{p} -> {u}");
+        }
+        for u in [-100.0, -2.0, 0.3, 7.0, 1e3] {
+            let p = to_natural(u, b);
+            assert!((-1.0..=3.0).contains(&p), "{u} -> {p}");
+        }
+        // Both bounds are reached at finite u.
+        assert_eq!(to_natural(-std::f64::consts::FRAC_PI_2, b), -1.0);
+        assert_eq!(to_natural(std::f64::consts::FRAC_PI_2, b), 3.0);
+    }
+
+    #[test]
+    fn cholesky_gives_the_diagonal_of_the_inverse() {
+        // A = [[4, 2, 0], [2, 3, 1], [0, 1, 2]], det 12; A^-1 diagonal (5, 8, 8) / 12.
+        let a = vec![
+            vec![4.0, 2.0, 0.0],
+            vec![2.0, 3.0, 1.0],
+            vec![0.0, 1.0, 2.0],
+        ];
+        let d = cholesky_inverse_diagonal(&a).unwrap();
+        for (x, want) in d.iter().zip([5.0 / 12.0, 8.0 / 12.0, 8.0 / 12.0]) {
+            assert!((x - want).abs() < 1e-12, "{d:?}");
+        }
+        assert!(cholesky_inverse_diagonal(&[vec![1.0, 2.0], vec![2.0, 1.0]]).is_none());
+        assert!(cholesky_inverse_diagonal(&[]).is_none());
+    }
+
+    /// `(p0 - 0.3)^2 + 10 (p1 - 0.7)^2` through the transform of the box [0, 1]^2.
+    struct Quadratic;
+    impl CostFunction for Quadratic {
+        type Param = Vec<f64>;
+        type Output = f64;
+        fn cost(&self, u: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+            let p: Vec<f64> = u.iter().map(|&ui| to_natural(ui, (0.0, 1.0))).collect();
+            Ok((p[0] - 0.3).powi(2) + 10.0 * (p[1] - 0.7).powi(2))
+        }
+    }
+
+    #[test]
+    fn budgeted_nelder_mead_finds_a_minimum_and_keeps_its_budget() {
+        let run = |budget: u64| {
+            let solver = BudgetedNelderMead {
+                inner: NelderMead::new(vec![vec![0.9, -0.5], vec![1.4, -0.5], vec![0.9, 0.0]])
+                    .with_sd_tolerance(1e-14)
+                    .unwrap(),
+                max_evaluations: budget,
+                history: Vec::new(),
+            };
+            Executor::new(Quadratic, solver)
+                .configure(|s| s.max_iters(10_000).counting(true))
+                .run()
+                .unwrap()
+        };
+        let res = run(2000);
+        let p: Vec<f64> = res
+            .state()
+            .get_best_param()
+            .unwrap()
+            .iter()
+            .map(|&u| to_natural(u, (0.0, 1.0)))
+            .collect();
         assert!(
-            (m.x[0] - 0.3).abs() < 1e-4 && (m.x[1] - 0.7).abs() < 1e-4,
-            "{m:?}"
+            (p[0] - 0.3).abs() < 1e-4 && (p[1] - 0.7).abs() < 1e-4,
+            "{p:?}"
         );
-        assert!(m.history.windows(2).all(|w| w[1] <= w[0]));
-        // Minimum outside the box: ends on the bound.
-        let m = nelder_mead(|x| Ok((x[0] + 1.0).powi(2)), &[0.5], 0.25, 200, 1e-14).unwrap();
-        assert!(m.x[0] < 1e-6, "{m:?}");
+        assert!(res.solver.history.windows(2).all(|w| w[1] <= w[0]));
+        // A small budget stops it (a shrink may overrun by n = 2 evaluations).
+        let res = run(30);
+        let used = res.state().get_func_counts()["cost_count"];
+        assert!((28..=32).contains(&used), "{used}");
     }
 }

@@ -12,7 +12,7 @@
 //! - [`effects`]: the effects that relax the seed's assumptions ([`WalkEffect`]) and the
 //!   readings of its ambiguous text ([`Reading`]).
 //! - [`fit`]: fitting effects to measured means or exit-time distributions
-//!   ([`fit_effects`], [`Target`]).
+//!   ([`fit_effects`], [`Target`], [`curvature_errors`]).
 //! - [`stats`]: moments, histograms and the two-sample Kolmogorov-Smirnov test.
 //!
 //! ```
@@ -35,7 +35,7 @@ pub mod walk;
 pub use dem_case::{DemMaterial, DemPegCase, DemPegConfig, DemSummary, DemTrial};
 pub use effects::{CollisionTest, Reading, Release, ReplacementGap, WalkEffect, WalkEffects};
 pub use error::PegsError;
-pub use fit::{EffectFit, FitSpec, Target, fit_effects};
+pub use fit::{CurvatureErrors, EffectFit, FitSpec, Target, curvature_errors, fit_effects};
 pub use geometry::{PegGeometry, PegLattice};
 pub use stats::{Histogram, KsTest, ks_two_sample};
 pub use walk::{SCurvePoint, TrialOutcome, WalkModel, WalkSummary, compare_readings, s_curve};
