@@ -539,6 +539,11 @@ impl System {
             return Err(bad("inconsistent array lengths"));
         }
         let grid = Grid::new(&sbox, &p.radius, skin);
+        let n_free = p
+            .kind
+            .iter()
+            .filter(|k| matches!(k, ParticleKind::Free))
+            .count();
         Ok(System {
             p,
             materials: MaterialTable::from_parts(mats, pairs),
@@ -569,6 +574,9 @@ impl System {
             shifts: verlet::shift_table(&sbox),
             cross_buf: Vec::new(),
             block_work: Vec::new(),
+            n_free,
+            // not part of the state: results do not depend on it
+            grain: crate::system::DEFAULT_PARALLEL_GRAIN,
         })
     }
 }

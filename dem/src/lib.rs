@@ -44,6 +44,7 @@ pub mod observe;
 pub mod particles;
 pub mod setup;
 pub mod system;
+pub(crate) mod team;
 pub mod walls;
 
 pub use boundary::SimBox;
@@ -52,5 +53,5 @@ pub use error::{DemError, Result};
 pub use material::{Material, MaterialId, MaterialTable};
 pub use observe::{CheckpointWriter, Energy, EnergyRecorder, Observer};
 pub use particles::{ParticleKind, Particles, Sphere};
-pub use system::{Parameters, System, SystemBuilder, WallMass};
+pub use system::{DEFAULT_PARALLEL_GRAIN, Parameters, System, SystemBuilder, WallMass};
 pub use walls::{Motion, MotionId, Plane};

@@ -2,16 +2,20 @@
 //! energies, snapshots).
 //!
 //! Parallel scheme (bitwise identical results for any thread count): the half neighbour list
-//! is sorted by `(i, j)` and particles are split into contiguous ranges (see
-//! `detection::verlet::Partition`). Each step runs three parallel passes: (1) half kick and
-//! drift per fixed block of particles; (A) the pairs that cross from one range into a later
-//! one are evaluated into per-pair buffer slots; (B) per range, forces start from the
-//! incoming buffered pairs, then the range's own pairs are evaluated and accumulated directly
-//! in list order, plane walls and gravity are added and the second half kick applied. Every
-//! particle thus sums its contributions in the order of a serial loop over the sorted list.
-//! Reductions (maximum displacement, first offending particle) are order-independent (max,
-//! min); sums used in bookkeeping are per fixed block of particles and then added in block
-//! order.
+//! is sorted by `(i, j)` and particles are split into contiguous ranges, one per thread,
+//! balanced by pairs plus particles (see `detection::verlet::Partition`). Between two
+//! neighbour-list builds the steps run on a fixed team of threads (`crate::team`) that meet
+//! at three barriers per step: (1) half kick and drift of each range; (A) the pairs that
+//! cross from one range into a later one are evaluated into per-pair buffer slots, split
+//! evenly over the threads; (B) per range, forces start from the incoming buffered pairs,
+//! then the range's own pairs are evaluated and accumulated directly in list order, plane
+//! walls and gravity are added and the second half kick applied. Every particle thus sums its
+//! contributions in the order of a serial loop over the sorted list, whatever the number of
+//! ranges. Reductions (maximum displacement, first offending particle) are order-independent
+//! (max, min); the wall work is summed per fixed block of particles and then in block order.
+//! Small systems (less than [`DEFAULT_PARALLEL_GRAIN`] pairs plus particles per thread) run on
+//! fewer threads, down to the calling thread alone. The list build itself is parallel with
+//! rayon (cell scan per chunk of particles, history look-up per new pair).
 
 use crate::boundary::SimBox;
 use crate::contact::{self, ContactForce, ContactGeometry, ContactLaw, PlasticMemory};
@@ -22,9 +26,10 @@ use crate::integrate::{DEFAULT_RAYLEIGH_FRACTION, rayleigh_time};
 use crate::material::{Material, MaterialId, MaterialTable};
 use crate::observe::{Energy, Observer};
 use crate::particles::{ParticleKind, Particles, Sphere};
+use crate::team::{Barrier, Shared};
 use crate::walls::{Motion, MotionId, Plane};
 use nalgebra::Vector3;
-use rayon::prelude::*;
+use std::sync::Mutex;
 
 type V3 = Vector3<f64>;
 
@@ -83,7 +88,12 @@ pub struct SystemBuilder {
     overlap_limit: f64,
     reorder_interval: u64,
     wall_mass: WallMass,
+    parallel_grain: usize,
 }
+
+/// Default least work (neighbour pairs plus free particles) per thread of a step: below it,
+/// the synchronisation of a thread costs more than its share of the pairs saves.
+pub const DEFAULT_PARALLEL_GRAIN: usize = 4096;
 
 impl SystemBuilder {
     /// A builder for a system in `sbox` with the seed's `elastic` law, no gravity, time step
@@ -104,6 +114,7 @@ impl SystemBuilder {
             overlap_limit: 0.5,
             reorder_interval: 10,
             wall_mass: WallMass::Infinite,
+            parallel_grain: DEFAULT_PARALLEL_GRAIN,
         }
     }
 
@@ -170,6 +181,13 @@ impl SystemBuilder {
     /// How wall particles enter the effective mass of their contacts.
     pub fn wall_mass(&mut self, w: WallMass) -> &mut Self {
         self.wall_mass = w;
+        self
+    }
+
+    /// Least work (neighbour pairs plus free particles) per thread of a step, see
+    /// [`System::set_parallel_grain`] (default [`DEFAULT_PARALLEL_GRAIN`]).
+    pub fn parallel_grain(&mut self, grain: usize) -> &mut Self {
+        self.parallel_grain = grain.max(1);
         self
     }
 
@@ -393,7 +411,15 @@ impl SystemBuilder {
             shifts: verlet::shift_table(&self.sbox),
             cross_buf: Vec::new(),
             block_work: Vec::new(),
+            n_free: 0,
+            grain: self.parallel_grain,
         };
+        sys.n_free = sys
+            .p
+            .kind
+            .iter()
+            .filter(|k| matches!(k, ParticleKind::Free))
+            .count();
         sys.rebuild();
         sys.compute_forces(false)?;
         sys.initial_energy = sys.mechanical_energy();
@@ -428,6 +454,10 @@ pub struct System {
     pub(crate) shifts: [V3; 27],
     pub(crate) cross_buf: Vec<Option<ContactForce>>,
     pub(crate) block_work: Vec<f64>,
+    /// Number of free (integrated) particles.
+    pub(crate) n_free: usize,
+    /// Least work per thread of a step (see [`System::set_parallel_grain`]).
+    pub(crate) grain: usize,
 }
 
 /// What the per-range passes report (all order-independent: minima).
@@ -444,6 +474,9 @@ impl Report {
         bad_plane: u64::MAX,
         non_finite: u64::MAX,
     };
+    fn any(&self) -> bool {
+        self.bad_pair != u64::MAX || self.bad_plane != u64::MAX || self.non_finite != u64::MAX
+    }
     fn merge(a: Report, b: Report) -> Report {
         Report {
             bad_pair: a.bad_pair.min(b.bad_pair),
@@ -567,17 +600,6 @@ struct RangeMut<'a> {
     incoming: &'a [(u32, u32)],
 }
 
-/// Splits `v` into consecutive pieces of the given lengths.
-fn split_lens<T>(mut v: &mut [T], lens: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
-    let mut out = Vec::new();
-    for l in lens {
-        let (a, b) = v.split_at_mut(l);
-        out.push(a);
-        v = b;
-    }
-    out
-}
-
 impl System {
     /// Simulated time [s].
     pub fn time(&self) -> f64 {
@@ -679,8 +701,20 @@ impl System {
 
     /// Runs `n` steps, calling each observer every `observer.interval()` steps.
     pub fn run(&mut self, n: u64, observers: &mut [&mut dyn Observer]) -> Result<()> {
-        for _ in 0..n {
-            self.step()?;
+        let mut left = n;
+        while left > 0 {
+            // steps to the next observer call (or to the end)
+            let chunk = observers
+                .iter()
+                .map(|o| {
+                    let every = o.interval().max(1);
+                    every - self.step % every
+                })
+                .min()
+                .unwrap_or(left)
+                .min(left);
+            self.advance(chunk)?;
+            left -= chunk;
             for o in observers.iter_mut() {
                 let every = o.interval().max(1);
                 if self.step.is_multiple_of(every) {
@@ -695,102 +729,150 @@ impl System {
     }
 
     /// Advances one time step (velocity Verlet, see [`crate::integrate`]).
+    ///
+    /// [`System::run`] is faster for many steps: it keeps its thread team across steps.
     pub fn step(&mut self) -> Result<()> {
-        let dt = self.params.dt;
-        let t_new = self.time + dt;
-        let half = 0.5 * dt;
-        let lengths = self.sbox.lengths();
-        let sbox = self.sbox;
-        let motions = &self.motions;
-        let p = &mut self.p;
-        let (force, torque, mass, inertia, kind) =
-            (&p.force, &p.torque, &p.mass, &p.inertia, &p.kind);
-        let (refp, image, ref_pos) = (&p.reference_position, &p.image, &self.ref_pos);
-        // pass 1: half kick + drift; walls to their prescribed state at t + dt
-        let (max_d2, bad) = (
-            p.position.par_chunks_mut(BLOCK),
-            p.velocity.par_chunks_mut(BLOCK),
-            p.angular_velocity.par_chunks_mut(BLOCK),
-        )
-            .into_par_iter()
-            .enumerate()
-            .map(|(b, (xs, vs, ws))| {
-                let mut md2 = 0.0f64;
-                let mut bad = (u64::MAX, 0usize);
-                for (o, ((x, v), w)) in xs
-                    .iter_mut()
-                    .zip(vs.iter_mut())
-                    .zip(ws.iter_mut())
-                    .enumerate()
-                {
-                    let k = b * BLOCK + o;
-                    match kind[k] {
-                        ParticleKind::Free => {
-                            *v += force[k] * (half / mass[k]);
-                            *w += torque[k] * (half / inertia[k]);
-                            *x += *v * dt;
-                            if !(x[0].is_finite() && x[1].is_finite() && x[2].is_finite()) {
-                                bad = bad.min((k as u64, 3));
-                            }
-                            for ax in 0..3 {
-                                if !sbox.periodic[ax]
-                                    && (x[ax] < sbox.lo[ax] || x[ax] > sbox.hi[ax])
-                                {
-                                    bad = bad.min((k as u64, ax));
-                                }
-                            }
-                        }
-                        ParticleKind::Wall { motion } => {
-                            let m = &motions[motion as usize];
-                            let im = image[k];
-                            let shift = V3::new(
-                                im[0] as f64 * lengths[0],
-                                im[1] as f64 * lengths[1],
-                                im[2] as f64 * lengths[2],
-                            );
-                            let xu = m.position(refp[k], t_new);
-                            *x = xu - shift;
-                            *v = m.velocity(xu, t_new);
-                            *w = m.angular_velocity();
-                        }
-                    }
-                    md2 = md2.max((*x - ref_pos[k]).norm_squared());
-                }
-                (md2, bad)
-            })
-            .reduce(|| (0.0, (u64::MAX, 0)), |a, b| (a.0.max(b.0), a.1.min(b.1)));
-        self.time = t_new;
-        self.step += 1;
-        if bad.0 != u64::MAX {
-            let k = bad.0 as usize;
-            let x = self.p.position[k];
-            return Err(if bad.1 == 3 || !x.iter().all(|c| c.is_finite()) {
-                DemError::NonFinite {
-                    id: self.p.id[k],
-                    quantity: "position",
-                    step: self.step,
-                    time: self.time,
-                }
-            } else {
-                let ax = bad.1;
-                DemError::LeftBox {
-                    id: self.p.id[k],
-                    axis: ax,
-                    coordinate: x[ax],
-                    lo: self.sbox.lo[ax],
-                    hi: self.sbox.hi[ax],
-                    step: self.step,
-                    time: self.time,
-                }
-            });
-        }
-        let half_skin = 0.5 * self.params.skin;
-        if max_d2 > half_skin * half_skin {
-            self.rebuild();
-        }
-        self.compute_forces(true)
+        self.advance(1)
     }
 
+    /// Sets the least work (neighbour pairs plus free particles) per thread below which a
+    /// step runs on fewer threads than the rayon pool has (default
+    /// [`DEFAULT_PARALLEL_GRAIN`]; 1 uses every thread whenever there are enough particle
+    /// blocks). Results do not depend on it.
+    pub fn set_parallel_grain(&mut self, grain: usize) {
+        self.grain = grain.max(1);
+    }
+
+    /// The number of threads (= particle ranges) a step uses now: the current rayon pool's
+    /// size, reduced so that each thread has at least the parallel grain of work.
+    pub fn step_threads(&self) -> usize {
+        let want = rayon::current_num_threads().max(1);
+        let work = self.list.len() + self.n_free;
+        let n_blocks = self.p.len().div_ceil(BLOCK).max(1);
+        want.min((work / self.grain).max(1)).min(n_blocks)
+    }
+
+    /// Advances `k` steps, rebuilding the neighbour list when needed.
+    fn advance(&mut self, k: u64) -> Result<()> {
+        let mut left = k;
+        let mut pending = false;
+        while left > 0 || pending {
+            let (done, end) = self.segment(left, pending, true);
+            left -= done;
+            pending = false;
+            match end {
+                SegmentEnd::Done => {}
+                SegmentEnd::Rebuild => {
+                    self.rebuild();
+                    pending = true;
+                }
+                SegmentEnd::Drift { particle, axis } => {
+                    return Err(self.drift_error(particle as usize, axis));
+                }
+                SegmentEnd::Forces(r) => return self.check(r),
+            }
+        }
+        Ok(())
+    }
+
+    /// The error for particle `k` found by the drift pass (`axis` 3: not finite).
+    fn drift_error(&self, k: usize, axis: usize) -> DemError {
+        let x = self.p.position[k];
+        if axis == 3 || !x.iter().all(|c| c.is_finite()) {
+            DemError::NonFinite {
+                id: self.p.id[k],
+                quantity: "position",
+                step: self.step,
+                time: self.time,
+            }
+        } else {
+            DemError::LeftBox {
+                id: self.p.id[k],
+                axis,
+                coordinate: x[axis],
+                lo: self.sbox.lo[axis],
+                hi: self.sbox.hi[axis],
+                step: self.step,
+                time: self.time,
+            }
+        }
+    }
+
+    /// Runs up to `steps` steps on a team of [`System::step_threads`] threads, one per
+    /// particle range, until a neighbour-list rebuild is due or a guard trips; with
+    /// `forces_first` it first computes the forces of the current (already drifted) state.
+    /// Returns the number of drifts done and why it stopped.
+    fn segment(&mut self, steps: u64, forces_first: bool, kick: bool) -> (u64, SegmentEnd) {
+        let n = self.p.len();
+        let want = self.step_threads();
+        if self.partition.ranges.is_empty() || self.partition.want != want {
+            self.partition = Partition::new(n, &self.list, want);
+        }
+        self.cross_buf.resize(self.partition.cross.len(), None);
+        self.block_work.resize(n.div_ceil(BLOCK), 0.0);
+        let nt = self.partition.ranges.len();
+        let plastic = self.law.normal.needs_plastic_memory();
+        let p = &mut self.p;
+        let team = Team {
+            part: &self.partition,
+            pos: Shared::new(&mut p.position),
+            vel: Shared::new(&mut p.velocity),
+            omega: Shared::new(&mut p.angular_velocity),
+            force: Shared::new(&mut p.force),
+            torque: Shared::new(&mut p.torque),
+            spring: Shared::new(&mut self.list.spring),
+            plastic_mem: Shared::new(&mut self.list.plastic),
+            plane_spring: Shared::new(&mut self.plane_spring),
+            plane_plastic: Shared::new(&mut self.plane_plastic),
+            cross_buf: Shared::new(&mut self.cross_buf),
+            block_work: Shared::new(&mut self.block_work),
+            radius: &p.radius,
+            icm: &p.inv_contact_mass,
+            mat: &p.material,
+            kind: &p.kind,
+            mass: &p.mass,
+            inertia: &p.inertia,
+            refp: &p.reference_position,
+            image: &p.image,
+            ref_pos: &self.ref_pos,
+            li: &self.list.i,
+            lj: &self.list.j,
+            lshift: &self.list.shift,
+            row_start: &self.list.row_start,
+            shifts: &self.shifts,
+            materials: &self.materials,
+            law: &self.law,
+            planes: &self.planes,
+            motions: &self.motions,
+            sbox: self.sbox,
+            gravity: self.gravity,
+            dt: self.params.dt,
+            hist_dt: if kick { self.params.dt } else { 0.0 },
+            half_skin: 0.5 * self.params.skin,
+            overlap_limit: self.params.overlap_limit,
+            plastic,
+            kick,
+            barrier: Barrier::new(nt),
+            slots: (0..nt).map(|_| Mutex::new(Slot::default())).collect(),
+        };
+        let start = (self.time, self.step, self.wall_work);
+        let out = if nt == 1 {
+            team.body(0, start, steps, forces_first)
+        } else {
+            std::thread::scope(|s| {
+                let team = &team;
+                for t in 1..nt {
+                    s.spawn(move || team.body(t, start, steps, forces_first));
+                }
+                team.body(0, start, steps, forces_first)
+            })
+        };
+        let (done, end, (time, step, wall_work)) = out;
+        self.time = time;
+        self.step = step;
+        self.wall_work = wall_work;
+        (done, end)
+    }
     /// Wraps positions, reorders particles if due, rebuilds grid and neighbour list
     /// (carrying histories over) and the parallel partition.
     pub(crate) fn rebuild(&mut self) {
@@ -879,168 +961,10 @@ impl System {
     /// Computes forces and torques at the current positions; with `kick`, applies the second
     /// half kick. Without it (set-up), histories are evaluated with a zero increment.
     pub(crate) fn compute_forces(&mut self, kick: bool) -> Result<()> {
-        let n = self.p.len();
-        let want = rayon::current_num_threads();
-        if self.partition.ranges.is_empty() || self.partition.want != want {
-            self.partition = Partition::new(n, &self.list, want);
+        match self.segment(0, true, kick).1 {
+            SegmentEnd::Forces(r) => self.check(r),
+            _ => Ok(()),
         }
-        let part = &self.partition;
-        let t = self.time;
-        let plane_state: Vec<(Plane, V3, V3)> = self
-            .planes
-            .iter()
-            .map(|pl| {
-                let (pt, v) = pl.state(t);
-                (*pl, pt, v)
-            })
-            .collect();
-        let plastic = self.law.normal.needs_plastic_memory();
-        let p = &mut self.p;
-        let ctx = Ctx {
-            pos: &p.position,
-            radius: &p.radius,
-            icm: &p.inv_contact_mass,
-            mat: &p.material,
-            kind: &p.kind,
-            mass: &p.mass,
-            inertia: &p.inertia,
-            lj: &self.list.j,
-            lshift: &self.list.shift,
-            row_start: &self.list.row_start,
-            shifts: &self.shifts,
-            materials: &self.materials,
-            law: &self.law,
-            plane_state: &plane_state,
-            gravity: self.gravity,
-            dt: self.params.dt,
-            hist_dt: if kick { self.params.dt } else { 0.0 },
-            overlap_limit: self.params.overlap_limit,
-            plastic,
-        };
-        let nr = part.ranges.len();
-        let pair_lens: Vec<usize> = part
-            .ranges
-            .iter()
-            .map(|&(a, b)| (self.list.row_start[b] - self.list.row_start[a]) as usize)
-            .collect();
-        // pass A: cross pairs into buffer slots
-        self.cross_buf.resize(part.cross.len(), None);
-        let mut report = Report::NONE;
-        if !part.cross.is_empty() {
-            let springs = split_lens(&mut self.list.spring, pair_lens.iter().copied());
-            let plastics: Vec<&mut [PlasticMemory]> = if plastic {
-                split_lens(&mut self.list.plastic, pair_lens.iter().copied())
-            } else {
-                (0..nr).map(|_| &mut [][..]).collect()
-            };
-            let bufs = split_lens(
-                &mut self.cross_buf,
-                (0..nr).map(|r| part.cross_start[r + 1] - part.cross_start[r]),
-            );
-            let (vel, omega, li) = (&p.velocity, &p.angular_velocity, &self.list.i);
-            let rs = &self.list.row_start;
-            report = springs
-                .into_par_iter()
-                .zip(plastics)
-                .zip(bufs)
-                .enumerate()
-                .map(|(r, ((spring, plas), buf))| {
-                    let pair0 = rs[part.ranges[r].0] as usize;
-                    let mut rep = Report::NONE;
-                    let slots = &part.cross[part.cross_start[r]..part.cross_start[r + 1]];
-                    for (slot, &pq) in buf.iter_mut().zip(slots) {
-                        let q = pq as usize;
-                        let (i, j) = (li[q] as usize, ctx.lj[q] as usize);
-                        let pm = if plastic {
-                            Some(&mut plas[q - pair0])
-                        } else {
-                            None
-                        };
-                        *slot = ctx.pair(
-                            q,
-                            i,
-                            j,
-                            vel,
-                            omega,
-                            &mut spring[q - pair0],
-                            pm,
-                            &mut rep.bad_pair,
-                        );
-                    }
-                    rep
-                })
-                .reduce(|| Report::NONE, Report::merge);
-        }
-        // pass B: per range
-        let lens: Vec<usize> = part.ranges.iter().map(|&(a, b)| b - a).collect();
-        let np = self.planes.len();
-        let forces = split_lens(&mut p.force, lens.iter().copied());
-        let torques = split_lens(&mut p.torque, lens.iter().copied());
-        let vels = split_lens(&mut p.velocity, lens.iter().copied());
-        let omegas = split_lens(&mut p.angular_velocity, lens.iter().copied());
-        let springs = split_lens(&mut self.list.spring, pair_lens.iter().copied());
-        let plastics: Vec<&mut [PlasticMemory]> = if plastic {
-            split_lens(&mut self.list.plastic, pair_lens.iter().copied())
-        } else {
-            (0..nr).map(|_| &mut [][..]).collect()
-        };
-        let pspr = split_lens(&mut self.plane_spring, lens.iter().map(|l| l * np));
-        let ppl: Vec<&mut [PlasticMemory]> = if plastic {
-            split_lens(&mut self.plane_plastic, lens.iter().map(|l| l * np))
-        } else {
-            (0..nr).map(|_| &mut [][..]).collect()
-        };
-        self.block_work.clear();
-        self.block_work.resize(n.div_ceil(BLOCK), 0.0);
-        let works = split_lens(
-            &mut self.block_work,
-            part.ranges
-                .iter()
-                .map(|&(a, b)| b.div_ceil(BLOCK) - a / BLOCK),
-        );
-        let mut ranges: Vec<RangeMut<'_>> = Vec::with_capacity(nr);
-        for (r, ((((((((f, tq), v), w), s), pl), ps), pp), wk)) in forces
-            .into_iter()
-            .zip(torques)
-            .zip(vels)
-            .zip(omegas)
-            .zip(springs)
-            .zip(plastics)
-            .zip(pspr)
-            .zip(ppl)
-            .zip(works)
-            .enumerate()
-        {
-            let (a, b) = part.ranges[r];
-            ranges.push(RangeMut {
-                start: a,
-                end: b,
-                pair0: self.list.row_start[a] as usize,
-                force: f,
-                torque: tq,
-                vel: v,
-                omega: w,
-                spring: s,
-                plastic: pl,
-                plane_spring: ps,
-                plane_plastic: pp,
-                work: wk,
-                cross: &part.cross[part.cross_start[r]..part.cross_start[r + 1]],
-                cross0: part.cross_start[r],
-                incoming: &part.incoming[part.incoming_start[r]..part.incoming_start[r + 1]],
-            });
-        }
-        let buf = &self.cross_buf;
-        let rep_b = ranges
-            .into_par_iter()
-            .map(|mut rg| pass_b(&ctx, &mut rg, buf, kick, np))
-            .reduce(|| Report::NONE, Report::merge);
-        let report = Report::merge(report, rep_b);
-        if kick {
-            let dt = self.params.dt;
-            self.wall_work += self.block_work.iter().sum::<f64>() * dt;
-        }
-        self.check(report)
     }
 
     fn check(&self, r: Report) -> Result<()> {
@@ -1336,4 +1260,363 @@ fn pass_b(
         }
     }
     rep
+}
+
+/// Why a segment of steps stopped.
+#[derive(Debug, Clone, Copy)]
+enum SegmentEnd {
+    /// All requested steps are done.
+    Done,
+    /// The last step's drift moved a particle more than half the skin: the list must be
+    /// rebuilt before its forces are computed.
+    Rebuild,
+    /// The drift put `particle` outside a non-periodic `axis` (3: not finite).
+    Drift { particle: u64, axis: usize },
+    /// A force pass tripped a guard.
+    Forces(Report),
+}
+
+/// What each thread publishes at a barrier.
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    /// Largest squared displacement since the list build [m^2].
+    md2: f64,
+    /// First particle out of bounds and the axis (3: not finite), `u64::MAX` if none.
+    bad: (u64, usize),
+    /// Guards of the force passes.
+    report: Report,
+}
+
+impl Default for Slot {
+    fn default() -> Self {
+        Self {
+            md2: 0.0,
+            bad: (u64::MAX, 0),
+            report: Report::NONE,
+        }
+    }
+}
+
+/// Everything a segment's threads share. Arrays wrapped in [`Shared`] are written by the
+/// thread that owns a particle range; the pass discipline is:
+///
+/// | pass | writes (own range only) | reads |
+/// | --- | --- | --- |
+/// | drift | position, velocity, angular velocity | own force, torque |
+/// | A (cross pairs) | springs and cross slots of an equal share of the cross pairs | all positions and velocities |
+/// | B (own pairs) | force, torque, velocity, angular velocity, springs, plane springs, block work | own positions, all cross slots |
+///
+/// with a barrier after each pass, so no element is written in a pass in which another
+/// thread reads it. After the barrier that ends pass B, thread 0 reads all block work, which
+/// only pass B (after two more barriers) writes again.
+struct Team<'a> {
+    part: &'a Partition,
+    pos: Shared<'a, V3>,
+    vel: Shared<'a, V3>,
+    omega: Shared<'a, V3>,
+    force: Shared<'a, V3>,
+    torque: Shared<'a, V3>,
+    spring: Shared<'a, V3>,
+    plastic_mem: Shared<'a, PlasticMemory>,
+    plane_spring: Shared<'a, V3>,
+    plane_plastic: Shared<'a, PlasticMemory>,
+    cross_buf: Shared<'a, Option<ContactForce>>,
+    block_work: Shared<'a, f64>,
+    radius: &'a [f64],
+    icm: &'a [f64],
+    mat: &'a [MaterialId],
+    kind: &'a [ParticleKind],
+    mass: &'a [f64],
+    inertia: &'a [f64],
+    refp: &'a [V3],
+    image: &'a [[i32; 3]],
+    ref_pos: &'a [V3],
+    li: &'a [u32],
+    lj: &'a [u32],
+    lshift: &'a [u8],
+    row_start: &'a [u32],
+    shifts: &'a [V3; 27],
+    materials: &'a MaterialTable,
+    law: &'a ContactLaw,
+    planes: &'a [Plane],
+    motions: &'a [Motion],
+    sbox: SimBox,
+    gravity: V3,
+    dt: f64,
+    hist_dt: f64,
+    half_skin: f64,
+    overlap_limit: f64,
+    plastic: bool,
+    kick: bool,
+    barrier: Barrier,
+    slots: Vec<Mutex<Slot>>,
+}
+
+/// Time, step count and wall work carried through a segment.
+type Clock = (f64, u64, f64);
+
+// The passes hand out references into `Shared` arrays under the discipline documented on
+// `Team`; every unsafe block names the pass it belongs to.
+#[allow(unsafe_code)]
+impl Team<'_> {
+    fn slot(&self, t: usize) -> std::sync::MutexGuard<'_, Slot> {
+        self.slots[t].lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The step loop of thread `t` (range `t`). All threads return the same values.
+    fn body(
+        &self,
+        t: usize,
+        (mut time, mut step, mut wall_work): Clock,
+        steps: u64,
+        forces_first: bool,
+    ) -> (u64, SegmentEnd, Clock) {
+        let nt = self.slots.len();
+        let mut done = 0u64;
+        let mut pending = forces_first;
+        let mut plane_state: Vec<(Plane, V3, V3)> = Vec::with_capacity(self.planes.len());
+        loop {
+            if !pending {
+                if done == steps {
+                    return (done, SegmentEnd::Done, (time, step, wall_work));
+                }
+                let t_new = time + self.dt;
+                // SAFETY: drift pass, own range only (see `Team`); barrier below.
+                let (md2, bad) = unsafe { self.drift(t, t_new) };
+                {
+                    let mut s = self.slot(t);
+                    s.md2 = md2;
+                    s.bad = bad;
+                }
+                time = t_new;
+                step += 1;
+                done += 1;
+                self.barrier.wait();
+                let (mut gmd2, mut gbad) = (0.0f64, (u64::MAX, 0usize));
+                for u in 0..nt {
+                    let s = self.slot(u);
+                    gmd2 = gmd2.max(s.md2);
+                    gbad = gbad.min(s.bad);
+                }
+                if gbad.0 != u64::MAX {
+                    return (
+                        done,
+                        SegmentEnd::Drift {
+                            particle: gbad.0,
+                            axis: gbad.1,
+                        },
+                        (time, step, wall_work),
+                    );
+                }
+                if gmd2 > self.half_skin * self.half_skin {
+                    return (done, SegmentEnd::Rebuild, (time, step, wall_work));
+                }
+            }
+            pending = false;
+            plane_state.clear();
+            plane_state.extend(self.planes.iter().map(|pl| {
+                let (pt, v) = pl.state(time);
+                (*pl, pt, v)
+            }));
+            // SAFETY: pass A, see `Team`; barrier below.
+            let rep_a = unsafe { self.pass_a(t, &plane_state) };
+            self.barrier.wait();
+            // SAFETY: pass B, see `Team`; barrier below.
+            let rep_b = unsafe { self.pass_b(t, &plane_state) };
+            self.slot(t).report = Report::merge(rep_a, rep_b);
+            self.barrier.wait();
+            let mut report = Report::NONE;
+            for u in 0..nt {
+                report = Report::merge(report, self.slot(u).report);
+            }
+            if self.kick && t == 0 {
+                // SAFETY: only pass B writes block work, two barriers from here.
+                let w = unsafe { self.block_work.all() };
+                wall_work += w.iter().sum::<f64>() * self.dt;
+            }
+            if report.any() {
+                return (done, SegmentEnd::Forces(report), (time, step, wall_work));
+            }
+        }
+    }
+
+    /// Read-only context of the force passes.
+    ///
+    /// # Safety
+    /// No thread writes positions until the caller's next barrier.
+    unsafe fn ctx<'b>(&'b self, plane_state: &'b [(Plane, V3, V3)]) -> Ctx<'b> {
+        Ctx {
+            // SAFETY: the caller's promise.
+            pos: unsafe { self.pos.all() },
+            radius: self.radius,
+            icm: self.icm,
+            mat: self.mat,
+            kind: self.kind,
+            mass: self.mass,
+            inertia: self.inertia,
+            lj: self.lj,
+            lshift: self.lshift,
+            row_start: self.row_start,
+            shifts: self.shifts,
+            materials: self.materials,
+            law: self.law,
+            plane_state,
+            gravity: self.gravity,
+            dt: self.dt,
+            hist_dt: self.hist_dt,
+            overlap_limit: self.overlap_limit,
+            plastic: self.plastic,
+        }
+    }
+
+    /// Half kick and drift of range `t`; walls to their prescribed state at `t_new`.
+    /// Returns the largest squared displacement since the list build and the first particle
+    /// out of bounds.
+    ///
+    /// # Safety
+    /// Drift pass of the discipline of [`Team`].
+    unsafe fn drift(&self, t: usize, t_new: f64) -> (f64, (u64, usize)) {
+        let (a, b) = self.part.ranges[t];
+        let (dt, half) = (self.dt, 0.5 * self.dt);
+        let sbox = &self.sbox;
+        let lengths = sbox.lengths();
+        // SAFETY: own range, written only by this thread in this pass.
+        let (xs, vs, ws) = unsafe {
+            (
+                self.pos.range_mut(a, b),
+                self.vel.range_mut(a, b),
+                self.omega.range_mut(a, b),
+            )
+        };
+        // SAFETY: forces and torques are written only in pass B.
+        let (force, torque) = unsafe { (self.force.all(), self.torque.all()) };
+        let mut md2 = 0.0f64;
+        let mut bad = (u64::MAX, 0usize);
+        for (o, ((x, v), w)) in xs
+            .iter_mut()
+            .zip(vs.iter_mut())
+            .zip(ws.iter_mut())
+            .enumerate()
+        {
+            let k = a + o;
+            match self.kind[k] {
+                ParticleKind::Free => {
+                    *v += force[k] * (half / self.mass[k]);
+                    *w += torque[k] * (half / self.inertia[k]);
+                    *x += *v * dt;
+                    if !(x[0].is_finite() && x[1].is_finite() && x[2].is_finite()) {
+                        bad = bad.min((k as u64, 3));
+                    }
+                    for ax in 0..3 {
+                        if !sbox.periodic[ax] && (x[ax] < sbox.lo[ax] || x[ax] > sbox.hi[ax]) {
+                            bad = bad.min((k as u64, ax));
+                        }
+                    }
+                }
+                ParticleKind::Wall { motion } => {
+                    let m = &self.motions[motion as usize];
+                    let im = self.image[k];
+                    let shift = V3::new(
+                        im[0] as f64 * lengths[0],
+                        im[1] as f64 * lengths[1],
+                        im[2] as f64 * lengths[2],
+                    );
+                    let xu = m.position(self.refp[k], t_new);
+                    *x = xu - shift;
+                    *v = m.velocity(xu, t_new);
+                    *w = m.angular_velocity();
+                }
+            }
+            md2 = md2.max((*x - self.ref_pos[k]).norm_squared());
+        }
+        (md2, bad)
+    }
+
+    /// Pass A, share `t` of `nt`: an equal share of all cross pairs (second particle in a
+    /// later range) into their buffer slots, whichever range they belong to.
+    ///
+    /// # Safety
+    /// Pass A of the discipline of [`Team`].
+    unsafe fn pass_a(&self, t: usize, plane_state: &[(Plane, V3, V3)]) -> Report {
+        let part = self.part;
+        let (nc, nt) = (part.cross.len(), self.slots.len());
+        let (c0, c1) = (nc * t / nt, nc * (t + 1) / nt);
+        let mut rep = Report::NONE;
+        if c0 == c1 {
+            return rep;
+        }
+        // SAFETY: positions and velocities are read-only in pass A; the springs of this
+        // share's pairs and its cross slots are written only by this thread.
+        let (ctx, vel, omega, buf) = unsafe {
+            (
+                self.ctx(plane_state),
+                self.vel.all(),
+                self.omega.all(),
+                self.cross_buf.range_mut(c0, c1),
+            )
+        };
+        for (slot, &pq) in buf.iter_mut().zip(&part.cross[c0..c1]) {
+            let q = pq as usize;
+            let (i, j) = (self.li[q] as usize, self.lj[q] as usize);
+            // SAFETY: pair `q` is in this share only (see above).
+            let (spring, pm) = unsafe {
+                (
+                    self.spring.get_mut(q),
+                    if self.plastic {
+                        Some(self.plastic_mem.get_mut(q))
+                    } else {
+                        None
+                    },
+                )
+            };
+            *slot = ctx.pair(q, i, j, vel, omega, spring, pm, &mut rep.bad_pair);
+        }
+        rep
+    }
+
+    /// Pass B of range `t` (see [`pass_b`]).
+    ///
+    /// # Safety
+    /// Pass B of the discipline of [`Team`].
+    unsafe fn pass_b(&self, t: usize, plane_state: &[(Plane, V3, V3)]) -> Report {
+        let part = self.part;
+        let (a, b) = part.ranges[t];
+        let (p0, p1) = (self.row_start[a] as usize, self.row_start[b] as usize);
+        let np = self.planes.len();
+        // SAFETY: everything mutable here belongs to range `t`; positions and cross slots
+        // are read-only in pass B.
+        let (ctx, buf, mut rg) = unsafe {
+            (
+                self.ctx(plane_state),
+                self.cross_buf.all(),
+                RangeMut {
+                    start: a,
+                    end: b,
+                    pair0: p0,
+                    force: self.force.range_mut(a, b),
+                    torque: self.torque.range_mut(a, b),
+                    vel: self.vel.range_mut(a, b),
+                    omega: self.omega.range_mut(a, b),
+                    spring: self.spring.range_mut(p0, p1),
+                    plastic: if self.plastic {
+                        self.plastic_mem.range_mut(p0, p1)
+                    } else {
+                        self.plastic_mem.range_mut(0, 0)
+                    },
+                    plane_spring: self.plane_spring.range_mut(a * np, b * np),
+                    plane_plastic: if self.plastic {
+                        self.plane_plastic.range_mut(a * np, b * np)
+                    } else {
+                        self.plane_plastic.range_mut(0, 0)
+                    },
+                    work: self.block_work.range_mut(a / BLOCK, b.div_ceil(BLOCK)),
+                    cross: &part.cross[part.cross_start[t]..part.cross_start[t + 1]],
+                    cross0: part.cross_start[t],
+                    incoming: &part.incoming[part.incoming_start[t]..part.incoming_start[t + 1]],
+                },
+            )
+        };
+        rg.work.iter_mut().for_each(|w| *w = 0.0);
+        pass_b(&ctx, &mut rg, buf, self.kick, np)
+    }
 }

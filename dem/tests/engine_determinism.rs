@@ -26,6 +26,11 @@ fn chute_is_bitwise_identical_for_any_thread_count() {
                 sys.neighbour_builds() > 5,
                 "the run must rebuild (and reorder) the list"
             );
+            assert_eq!(
+                sys.step_threads(),
+                threads,
+                "the step must run on every thread of the pool (one particle range each)"
+            );
             sys.checkpoint_bytes()
         })
     };
@@ -102,8 +107,19 @@ fn polydisperse_drum_with_walls_is_bitwise_identical() {
                     }
                 }
             }
+            // a small system: split it into ranges anyway
+            b.parallel_grain(1);
             let mut sys = b.build().unwrap();
-            sys.run(3000, &mut []).unwrap();
+            assert_eq!(
+                sys.step_threads(),
+                threads.min(sys.particles().len().div_ceil(256))
+            );
+            assert!(threads == 1 || sys.step_threads() > 1);
+            // single steps and runs with observer stops mixed: segments of every length
+            for _ in 0..7 {
+                sys.step().unwrap();
+            }
+            sys.run(3000 - 7, &mut []).unwrap();
             eprintln!(
                 "drum: {} contacts, {} list builds",
                 sys.contact_count(),

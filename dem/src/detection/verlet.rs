@@ -48,12 +48,6 @@ impl PairList {
     pub fn len(&self) -> usize {
         self.i.len()
     }
-
-    /// Sort key of pair `p`.
-    #[inline]
-    pub fn key(&self, p: usize) -> u64 {
-        ((self.i[p] as u64) << 32) | self.j[p] as u64
-    }
 }
 
 /// Minimum-image separation `x_a - x_b`: squared distance and shift index.
@@ -206,7 +200,9 @@ pub(crate) fn find_pairs(
 }
 
 /// Builds the new list from sorted `pairs`, carrying over the histories of `old` (whose
-/// keys, after `remap` of old particle indices to new ones, are matched with the new keys).
+/// particle indices map to the new ones by `remap`, old -> new, when the particles were
+/// reordered). Every new pair looks its history up in its own row of the old list, so the
+/// build is parallel over pairs and its result does not depend on the thread count.
 pub(crate) fn build_list(
     n: usize,
     pairs: &[(u64, u8)],
@@ -215,71 +211,82 @@ pub(crate) fn build_list(
     plastic: bool,
 ) -> PairList {
     let m = pairs.len();
-    let mut list = PairList {
-        i: Vec::with_capacity(m),
-        j: Vec::with_capacity(m),
-        shift: Vec::with_capacity(m),
-        row_start: vec![0; n + 1],
-        spring: vec![Vector3::zeros(); m],
-        plastic: if plastic {
-            vec![PlasticMemory::default(); m]
-        } else {
-            Vec::new()
-        },
+    let i: Vec<u32> = pairs.par_iter().map(|&(k, _)| (k >> 32) as u32).collect();
+    let j: Vec<u32> = pairs.par_iter().map(|&(k, _)| k as u32).collect();
+    let shift: Vec<u8> = pairs.par_iter().map(|&(_, s)| s).collect();
+    // rows are contiguous in the sorted pairs: each row starts at its first key
+    let row_start: Vec<u32> = (0..=n)
+        .into_par_iter()
+        .map(|k| pairs.partition_point(|p| (p.0 >> 32) < k as u64) as u32)
+        .collect();
+    let mut spring = vec![Vector3::zeros(); m];
+    let mut plas = if plastic {
+        vec![PlasticMemory::default(); m]
+    } else {
+        Vec::new()
     };
-    for &(key, s) in pairs {
-        let i = (key >> 32) as u32;
-        list.i.push(i);
-        list.j.push(key as u32);
-        list.shift.push(s);
-        list.row_start[i as usize + 1] += 1;
-    }
-    for k in 0..n {
-        list.row_start[k + 1] += list.row_start[k];
-    }
-    // old histories that are active, keyed by new indices
-    let mut carried: Vec<(u64, Vector3<f64>, PlasticMemory)> = (0..old.len())
-        .filter(|&p| {
-            old.spring[p] != Vector3::zeros()
-                || (plastic && old.plastic.get(p).is_some_and(|m| m.f_max > 0.0))
-        })
-        .map(|p| {
-            let (a, b) = (old.i[p], old.j[p]);
+    if old.len() > 0 && old.row_start.len() == n + 1 {
+        // new index -> old index
+        let perm: Option<Vec<u32>> = remap.map(|r| {
+            let mut perm = vec![0u32; n];
+            for (o, &nw) in r.iter().enumerate() {
+                perm[nw as usize] = o as u32;
+            }
+            perm
+        });
+        // the old history of new pair (a, b): its spring on the new first particle
+        let lookup = |q: usize| -> Option<(Vector3<f64>, PlasticMemory)> {
+            let (a, b) = (i[q], j[q]);
+            let (oa, ob) = match &perm {
+                None => (a, b),
+                Some(p) => (p[a as usize], p[b as usize]),
+            };
+            // the spring is the force on the first particle: flip with the order
+            let (lo, hi, sign) = if oa < ob {
+                (oa, ob, 1.0)
+            } else {
+                (ob, oa, -1.0)
+            };
+            let (r0, r1) = (
+                old.row_start[lo as usize] as usize,
+                old.row_start[lo as usize + 1] as usize,
+            );
+            let k = r0 + old.j[r0..r1].binary_search(&hi).ok()?;
             let pm = if plastic {
-                old.plastic.get(p).copied().unwrap_or_default()
+                old.plastic.get(k).copied().unwrap_or_default()
             } else {
                 PlasticMemory::default()
             };
-            match remap {
-                None => (old.key(p), old.spring[p], pm),
-                Some(r) => {
-                    let (na, nb) = (r[a as usize], r[b as usize]);
-                    if na < nb {
-                        (((na as u64) << 32) | nb as u64, old.spring[p], pm)
-                    } else {
-                        // the spring is the force on the first particle: flip with the order
-                        (((nb as u64) << 32) | na as u64, -old.spring[p], pm)
+            let active = old.spring[k] != Vector3::zeros() || (plastic && pm.f_max > 0.0);
+            active.then(|| (old.spring[k] * sign, pm))
+        };
+        if plastic {
+            spring
+                .par_iter_mut()
+                .zip(plas.par_iter_mut())
+                .enumerate()
+                .for_each(|(q, (s, p))| {
+                    if let Some((sp, pm)) = lookup(q) {
+                        *s = sp;
+                        *p = pm;
                     }
+                });
+        } else {
+            spring.par_iter_mut().enumerate().for_each(|(q, s)| {
+                if let Some((sp, _)) = lookup(q) {
+                    *s = sp;
                 }
-            }
-        })
-        .collect();
-    if remap.is_some() {
-        carried.par_sort_unstable_by_key(|c| c.0);
-    }
-    let mut q = 0usize;
-    for (key, spring, pm) in carried {
-        while q < m && pairs[q].0 < key {
-            q += 1;
-        }
-        if q < m && pairs[q].0 == key {
-            list.spring[q] = spring;
-            if plastic {
-                list.plastic[q] = pm;
-            }
+            });
         }
     }
-    list
+    PairList {
+        i,
+        j,
+        shift,
+        row_start,
+        spring,
+        plastic: plas,
+    }
 }
 
 /// Block size of the fixed particle blocks used for deterministic reductions [particles].

@@ -1,0 +1,176 @@
+//! A fixed team of threads for the time-step loop, synchronised by spin-then-park barriers.
+//!
+//! Why not rayon's fork-join for every pass: a step is three short passes (a few hundred
+//! microseconds each on 10^4 particles), and rayon parks idle workers after a few
+//! microseconds. Waking a parked worker costs a futex wake-up, which on a virtual machine
+//! (idle vCPUs halt) was measured at about 100 us per pass, a quarter of the step on two
+//! threads. The team instead keeps one thread per particle range for a whole segment of steps
+//! (until the next neighbour-list rebuild); between passes a thread spins for up to
+//! [`SPIN`] before it parks, like the active wait of MPI or OpenMP runtimes, so a balanced
+//! step never sleeps and an oversubscribed machine still does not burn whole time slices.
+//!
+//! The barrier is also the memory fence between passes: every write a thread makes before
+//! [`Barrier::wait`] is visible to every thread after it (the arrival counter is a
+//! release/acquire read-modify-write chain, the generation counter is published with release
+//! and read with acquire).
+
+// The one place besides `System`'s step passes that uses `unsafe`: see `Shared`.
+#![allow(unsafe_code)]
+
+use std::marker::PhantomData;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex};
+use std::time::{Duration, Instant};
+
+/// How long a waiting thread spins before it parks.
+pub(crate) const SPIN: Duration = Duration::from_micros(200);
+
+/// A reusable barrier for a fixed number of threads.
+#[derive(Debug)]
+pub(crate) struct Barrier {
+    n: usize,
+    arrived: AtomicUsize,
+    generation: AtomicUsize,
+    sleepers: AtomicUsize,
+    lock: Mutex<()>,
+    cv: Condvar,
+}
+
+impl Barrier {
+    /// A barrier for `n >= 1` threads.
+    pub fn new(n: usize) -> Self {
+        Self {
+            n: n.max(1),
+            arrived: AtomicUsize::new(0),
+            generation: AtomicUsize::new(0),
+            sleepers: AtomicUsize::new(0),
+            lock: Mutex::new(()),
+            cv: Condvar::new(),
+        }
+    }
+
+    /// Blocks until all `n` threads have called `wait` for this generation.
+    pub fn wait(&self) {
+        if self.n == 1 {
+            return;
+        }
+        let seen = self.generation.load(Ordering::SeqCst);
+        if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.n {
+            self.arrived.store(0, Ordering::Relaxed);
+            self.generation.fetch_add(1, Ordering::SeqCst);
+            if self.sleepers.load(Ordering::SeqCst) > 0 {
+                let _g = self.lock.lock().unwrap_or_else(|e| e.into_inner());
+                self.cv.notify_all();
+            }
+            return;
+        }
+        let start = Instant::now();
+        let mut spins = 0u32;
+        while self.generation.load(Ordering::Acquire) == seen {
+            std::hint::spin_loop();
+            spins = spins.wrapping_add(1);
+            if spins.is_multiple_of(256) && start.elapsed() > SPIN {
+                let mut g = self.lock.lock().unwrap_or_else(|e| e.into_inner());
+                self.sleepers.fetch_add(1, Ordering::SeqCst);
+                while self.generation.load(Ordering::SeqCst) == seen {
+                    g = self.cv.wait(g).unwrap_or_else(|e| e.into_inner());
+                }
+                self.sleepers.fetch_sub(1, Ordering::SeqCst);
+                return;
+            }
+        }
+    }
+}
+
+/// A slice shared by the team whose parts are written by different threads in different
+/// passes. It hands out references only through `unsafe` methods whose callers promise the
+/// pass discipline of `System`'s step: within one pass (between two barriers) an element is
+/// either only read (by any thread) or only accessed by the one thread that owns its range.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Shared<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _borrow: PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: `Shared` is a pointer and a length; all access goes through the unsafe methods
+// below, whose contract (disjoint writes, no concurrent read of a written element, barriers
+// between passes) is what makes sending it to and sharing it between threads sound.
+unsafe impl<T: Send> Send for Shared<'_, T> {}
+// SAFETY: as above.
+unsafe impl<T: Send + Sync> Sync for Shared<'_, T> {}
+
+impl<'a, T> Shared<'a, T> {
+    /// Wraps `v`, holding its mutable borrow for `'a`.
+    pub fn new(v: &'a mut [T]) -> Self {
+        Self {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+            _borrow: PhantomData,
+        }
+    }
+
+    /// The elements `a..b`, mutably.
+    ///
+    /// # Safety
+    /// No other thread accesses `a..b` until the caller's next barrier, and the underlying
+    /// slice is alive and not otherwise borrowed for that time.
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn range_mut(&self, a: usize, b: usize) -> &mut [T] {
+        assert!(a <= b && b <= self.len, "range {a}..{b} of {}", self.len);
+        // SAFETY: in bounds (checked); exclusivity is the caller's promise.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(a), b - a) }
+    }
+
+    /// Element `k`, mutably.
+    ///
+    /// # Safety
+    /// As [`Shared::range_mut`] for the one element `k`.
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn get_mut(&self, k: usize) -> &mut T {
+        assert!(k < self.len, "element {k} of {}", self.len);
+        // SAFETY: in bounds (checked); exclusivity is the caller's promise.
+        unsafe { &mut *self.ptr.add(k) }
+    }
+
+    /// All elements, read-only.
+    ///
+    /// # Safety
+    /// No thread writes any element until the caller's next barrier, and the underlying
+    /// slice is alive and not otherwise mutably borrowed for that time.
+    pub unsafe fn all(&self) -> &[T] {
+        // SAFETY: the pointer and length come from a live slice; no writer is the caller's
+        // promise.
+        unsafe { std::slice::from_raw_parts(self.ptr, self.len) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Many generations with unequal work: no thread passes a barrier early.
+    #[test]
+    fn barrier_orders_generations() {
+        let n = 3;
+        let b = Barrier::new(n);
+        let counter = AtomicUsize::new(0);
+        std::thread::scope(|s| {
+            for t in 0..n {
+                let (b, counter) = (&b, &counter);
+                s.spawn(move || {
+                    for round in 0..2000 {
+                        if (round + t) % 7 == 0 {
+                            std::thread::sleep(Duration::from_micros(300));
+                        }
+                        counter.fetch_add(1, Ordering::SeqCst);
+                        b.wait();
+                        assert!(counter.load(Ordering::SeqCst) >= (round + 1) * n);
+                        b.wait();
+                    }
+                });
+            }
+        });
+        assert_eq!(counter.load(Ordering::SeqCst), 2000 * n);
+    }
+}
