@@ -37,5 +37,6 @@ pub use effects::{CollisionTest, Reading, Release, ReplacementGap, WalkEffect, W
 pub use error::PegsError;
 pub use fit::{CurvatureErrors, EffectFit, FitSpec, Target, curvature_errors, fit_effects};
 pub use geometry::{PegGeometry, PegLattice};
+pub use monolayer::{MonolayerConfig, MonolayerEnsemble, run_monolayer, run_repeats};
 pub use stats::{Histogram, KsTest, ks_two_sample};
 pub use walk::{SCurvePoint, TrialOutcome, WalkModel, WalkSummary, compare_readings, s_curve};

@@ -5,20 +5,28 @@
 //! the incline), in a box periodic along the flow (`periods_along` lattice periods `2 H_p`)
 //! and across it (`columns` periods `2S`); the seed's multi-particle device is periodic
 //! along the flow too (679 mm). Start: at rest on the plane, small and large alternately on
-//! a rectangular lattice of sites `d_large + gap` apart, sites that would touch a peg
-//! skipped (the seed: "placed alternately on a rectangular lattice").
+//! a rectangular lattice (the seed: "placed alternately on a rectangular lattice"): a
+//! checkerboard of pitch `1.1 (R_small + R_large)` with an even number of sites each way,
+//! so nearest neighbours are always of the other species and no two spheres overlap, even
+//! across the periodic boundaries; sites closer than `R + R_peg` (+5%) to a peg are
+//! skipped, and `count_each` sites of each colour are drawn at random (ChaCha8 stream of
+//! `seed`), so repeats with other seeds start from other placements.
 //!
 //! Outputs, sampled every `sample_interval`: the mean streamwise velocity of each species
 //! (Fig. 58), the unwrapped streamwise positions (the spatial distribution along an
 //! unrolled device, Fig. 59), and the extent of separation of eq. 5.3,
-//! `E_s = (<V_small> - <V_big>) t / L`, with the velocities averaged over the second half of
-//! the run and the seed's `t = 30 s`, `L = 679 mm` by default (Fig. 60 against the area
-//! coverage: the particles' cross-sections over the non-pegged area).
+//! `E_s = (<V_small> - <V_big>) t / L`, with the velocities averaged over the samples at
+//! `time >= average_from` (the start-up transient excluded) and the seed's `t = 30 s`,
+//! `L = 679 mm` by default (Fig. 60 against the area coverage: the particles'
+//! cross-sections over the non-pegged area). [`run_repeats`] runs independent repeats
+//! (seeds `seed, seed + 1, ...`) and gives means and standard errors over them.
 
 use super::dem_case::DemMaterial;
 use super::error::PegsError;
 use super::geometry::PegGeometry;
 use dem::{ContactLaw, Material, Plane, SimBox, Sphere, SystemBuilder};
+use rand::seq::SliceRandom;
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Configuration of a monolayer run.
@@ -48,12 +56,16 @@ pub struct MonolayerConfig {
     pub migration_time: f64,
     /// Lid height in large diameters; default 1.5.
     pub lid_factor: f64,
+    /// Start of the averaging window of the steady velocities (s), in [0, duration).
+    pub average_from: f64,
+    /// Seed of the initial placement (which lattice sites are occupied).
+    pub seed: u64,
 }
 
 impl MonolayerConfig {
     /// The seed's multi-particle set-up (2S = 10.4 mm, 1 mm pegs, 15 degrees, 2 and 4 mm
     /// spheres) with `count_each` of each species in a box 6 periods long (108 mm) and 3
-    /// wide (31.2 mm), 3 s of flow.
+    /// wide (31.2 mm), 3 s of flow, velocities averaged from 1 s, seed 1.
     pub fn seed(count_each: usize) -> Self {
         Self {
             device: PegGeometry::table9_simulation(2e-3),
@@ -68,6 +80,8 @@ impl MonolayerConfig {
             device_length: 0.679,
             migration_time: 30.0,
             lid_factor: 1.5,
+            average_from: 1.0,
+            seed: 1,
         }
     }
 }
@@ -98,9 +112,10 @@ pub struct MonolayerResult {
     pub dt: f64,
     /// Samples.
     pub samples: Vec<MonolayerSample>,
-    /// Small species' mean streamwise velocity over the second half of the run (m/s).
+    /// Small species' mean streamwise velocity over the samples at `time >= average_from`
+    /// (m/s).
     pub steady_velocity_small: f64,
-    /// Large species' mean streamwise velocity over the second half (m/s).
+    /// Large species' mean streamwise velocity over the same samples (m/s).
     pub steady_velocity_large: f64,
     /// `E_s = (<V_small> - <V_big>) t / L` (eq. 5.3).
     pub extent_of_separation: f64,
@@ -143,6 +158,9 @@ pub fn run_monolayer(cfg: &MonolayerConfig) -> Result<MonolayerResult, PegsError
             cfg.sample_interval,
             "(0, duration] s",
         ));
+    }
+    if !(cfg.average_from >= 0.0 && cfg.average_from < cfg.duration) {
+        return Err(bad("average_from", cfg.average_from, "[0, duration) s"));
     }
     if !(cfg.lid_factor >= 1.05 && cfg.lid_factor <= 10.0) {
         return Err(bad("lid_factor", cfg.lid_factor, "[1.05, 10]"));
@@ -220,45 +238,52 @@ pub fn run_monolayer(cfg: &MonolayerConfig) -> Result<MonolayerResult, PegsError
             }
         }
     }
-    // Sites on a rectangular lattice, alternately small and large, clear of pegs.
-    let pitch = cfg.large_diameter * 1.1;
-    let (nx, ny) = ((lx / pitch).floor() as usize, (ly / pitch).floor() as usize);
-    let clear = |x: f64, y: f64| {
+    // Sites on a checkerboard (colour (i + j) mod 2: small on even, large on odd), an even
+    // number each way, evenly spread, so colours alternate across the periodic boundaries
+    // too. Neighbours (one pitch apart) are of the other colour and need pitch > r_s + r_l;
+    // diagonal pairs (sqrt(2) pitches) share a colour and need pitch > sqrt(2) r_l; 10% more.
+    let pitch = 1.1 * (rs + rl).max(std::f64::consts::SQRT_2 * rl);
+    let even = |n: f64| ((n.floor() as usize) / 2) * 2;
+    let (nx, ny) = (even(lx / pitch), even(ly / pitch));
+    let clear = |x: f64, y: f64, r: f64| {
         pegs.iter().all(|&(px, py)| {
             let mut dx = (x - px).abs();
             dx = dx.min(lx - dx);
             let mut dy = (y - py).abs();
             dy = dy.min(ly - dy);
-            dx * dx + dy * dy > (rl + rg + 0.05 * rl).powi(2)
+            dx * dx + dy * dy > (r + rg + 0.05 * r).powi(2)
         })
     };
-    let mut sites = Vec::new();
+    let (sx, sy) = (lx / nx.max(1) as f64, ly / ny.max(1) as f64);
+    let mut sites: [Vec<(f64, f64)>; 2] = [Vec::new(), Vec::new()];
     for i in 0..nx {
         for j in 0..ny {
-            let (x, y) = ((i as f64 + 0.5) * pitch, (j as f64 + 0.5) * pitch);
-            if clear(x, y) {
-                sites.push((x, y));
+            let (x, y) = ((i as f64 + 0.5) * sx, (j as f64 + 0.5) * sy);
+            let colour = (i + j) % 2;
+            if clear(x, y, if colour == 0 { rs } else { rl }) {
+                sites[colour].push((x, y));
             }
         }
     }
-    let n_total = 2 * cfg.count_each;
-    if sites.len() < n_total {
+    let room = sites[0].len().min(sites[1].len());
+    if room < cfg.count_each {
         return Err(bad(
             "count_each",
             cfg.count_each as f64,
-            &format!(
-                "at most {} for this box (free lattice sites)",
-                sites.len() / 2
-            ),
+            &format!("at most {room} for this box (free lattice sites)"),
         ));
     }
-    let mut ids = Vec::with_capacity(n_total);
-    for (k, &(x, y)) in sites.iter().take(n_total).enumerate() {
-        let (r, species) = if k % 2 == 0 { (rs, 0) } else { (rl, 1) };
-        ids.push((
-            b.add_sphere(Sphere::new([x, y, r], r, mat).with_species(species)),
-            species,
-        ));
+    let mut rng = super::walk::WalkModel::trial_rng(cfg.seed, 0);
+    let mut ids = Vec::with_capacity(2 * cfg.count_each);
+    for (species, class) in sites.iter_mut().enumerate() {
+        class.shuffle(&mut rng);
+        let r = if species == 0 { rs } else { rl };
+        for &(x, y) in class.iter().take(cfg.count_each) {
+            ids.push((
+                b.add_sphere(Sphere::new([x, y, r], r, mat).with_species(species as u32)),
+                species,
+            ));
+        }
     }
     let mut sys = b.build().map_err(dem_err)?;
     let n_pegs = pegs.len() as f64;
@@ -299,8 +324,13 @@ pub fn run_monolayer(cfg: &MonolayerConfig) -> Result<MonolayerResult, PegsError
         sys.run(steps_per_sample, &mut []).map_err(dem_err)?;
         samples.push(sample(&sys));
     }
-    let half = &samples[samples.len() / 2..];
-    let mean = |f: fn(&MonolayerSample) -> f64| half.iter().map(f).sum::<f64>() / half.len() as f64;
+    let window: Vec<&MonolayerSample> = samples
+        .iter()
+        .filter(|s| s.time >= cfg.average_from - 1e-9 * cfg.duration)
+        .collect();
+    let mean = |f: fn(&MonolayerSample) -> f64| {
+        window.iter().map(|s| f(s)).sum::<f64>() / window.len() as f64
+    };
     let vs = mean(|s| s.velocity_small);
     let vl = mean(|s| s.velocity_large);
     Ok(MonolayerResult {
@@ -311,5 +341,124 @@ pub fn run_monolayer(cfg: &MonolayerConfig) -> Result<MonolayerResult, PegsError
         steady_velocity_small: vs,
         steady_velocity_large: vl,
         extent_of_separation: (vs - vl) * cfg.migration_time / cfg.device_length,
+    })
+}
+
+/// Mean and standard error of a quantity over independent repeats.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MeanSe {
+    /// Mean over the repeats.
+    pub mean: f64,
+    /// Standard error of the mean, `s / sqrt(R)` with the sample standard deviation `s`
+    /// (0 for a single repeat).
+    pub standard_error: f64,
+}
+
+impl MeanSe {
+    /// Mean and standard error of `values` (at least one).
+    pub fn of(values: &[f64]) -> Self {
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let standard_error = if values.len() > 1 {
+            (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
+        } else {
+            0.0
+        };
+        Self {
+            mean,
+            standard_error,
+        }
+    }
+}
+
+/// One repeat of [`run_repeats`], without its positions.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RepeatSummary {
+    /// Placement seed.
+    pub seed: u64,
+    /// Small species' steady velocity (m/s).
+    pub velocity_small: f64,
+    /// Large species' steady velocity (m/s).
+    pub velocity_large: f64,
+    /// `E_s` of eq. 5.3.
+    pub extent_of_separation: f64,
+    /// Mean unwrapped streamwise position of the small spheres at the end (m).
+    pub final_x_small: f64,
+    /// Mean unwrapped streamwise position of the large spheres at the end (m).
+    pub final_x_large: f64,
+    /// `(time, V_small, V_large)` at every sample (s, m/s, m/s): Fig. 58.
+    pub velocity_series: Vec<(f64, f64, f64)>,
+}
+
+/// Independent repeats of one loading.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MonolayerEnsemble {
+    /// Configuration of the first repeat (the others differ in `seed` only).
+    pub config: MonolayerConfig,
+    /// Area coverage (the same for every repeat).
+    pub area_coverage: f64,
+    /// Every repeat, in seed order.
+    pub repeats: Vec<RepeatSummary>,
+    /// Small species' steady velocity over the repeats (m/s).
+    pub velocity_small: MeanSe,
+    /// Large species' steady velocity over the repeats (m/s).
+    pub velocity_large: MeanSe,
+    /// `E_s` over the repeats.
+    pub extent_of_separation: MeanSe,
+    /// Velocity ratio `V_small / V_large` of the repeat means.
+    pub velocity_ratio: f64,
+}
+
+/// Runs `repeats` independent monolayers (placement seeds `cfg.seed + r`, `r < repeats`),
+/// in parallel, results in seed order (identical for any thread count).
+pub fn run_repeats(cfg: &MonolayerConfig, repeats: usize) -> Result<MonolayerEnsemble, PegsError> {
+    if !(1..=10_000).contains(&repeats) {
+        return Err(PegsError::OutOfRange {
+            field: "repeats",
+            value: repeats as f64,
+            allowed: "[1, 10000]".into(),
+        });
+    }
+    let runs = (0..repeats as u64)
+        .into_par_iter()
+        .map(|r| {
+            let c = MonolayerConfig {
+                seed: cfg.seed.wrapping_add(r),
+                ..*cfg
+            };
+            run_monolayer(&c)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+    let summaries: Vec<RepeatSummary> = runs
+        .iter()
+        .map(|r| {
+            let last = r.samples.last().expect("a run has samples");
+            RepeatSummary {
+                seed: r.config.seed,
+                velocity_small: r.steady_velocity_small,
+                velocity_large: r.steady_velocity_large,
+                extent_of_separation: r.extent_of_separation,
+                final_x_small: mean(&last.x_small),
+                final_x_large: mean(&last.x_large),
+                velocity_series: r
+                    .samples
+                    .iter()
+                    .map(|s| (s.time, s.velocity_small, s.velocity_large))
+                    .collect(),
+            }
+        })
+        .collect();
+    let of =
+        |f: fn(&RepeatSummary) -> f64| MeanSe::of(&summaries.iter().map(f).collect::<Vec<_>>());
+    let (vs, vl) = (of(|s| s.velocity_small), of(|s| s.velocity_large));
+    Ok(MonolayerEnsemble {
+        config: *cfg,
+        area_coverage: runs[0].area_coverage,
+        velocity_small: vs,
+        velocity_large: vl,
+        extent_of_separation: of(|s| s.extent_of_separation),
+        velocity_ratio: vs.mean / vl.mean,
+        repeats: summaries,
     })
 }
