@@ -5,9 +5,13 @@
 //! microseconds. Waking a parked worker costs a futex wake-up, which on a virtual machine
 //! (idle vCPUs halt) was measured at about 100 us per pass, a quarter of the step on two
 //! threads. The team instead keeps one thread per particle range for a whole segment of steps
-//! (until the next neighbour-list rebuild); between passes a thread spins for up to
-//! [`SPIN`] before it parks, like the active wait of MPI or OpenMP runtimes, so a balanced
-//! step never sleeps and an oversubscribed machine still does not burn whole time slices.
+//! (until the next neighbour-list rebuild); between passes a waiting thread spins, yielding
+//! its core between checks after [`YIELD_AFTER`], and parks only after [`SPIN`], like the
+//! active wait of MPI or OpenMP runtimes. A short spin is not enough on a shared host: with
+//! parking after 0.2 ms or 1 ms, 8-45 % of the waits of the benchmark chute parked (a vCPU
+//! stalled by the host for longer) and each park cost a slow wake-up of the halted vCPU: 3,000
+//! steps took 5.1-12.9 s on two threads instead of 5.2-5.5 s with the long spin, which parks
+//! in fewer than 5 of 10,500 waits. The yields keep an oversubscribed machine usable.
 //!
 //! The barrier is also the memory fence between passes: every write a thread makes before
 //! [`Barrier::wait`] is visible to every thread after it (the arrival counter is a
@@ -22,8 +26,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-/// How long a waiting thread spins before it parks.
-pub(crate) const SPIN: Duration = Duration::from_micros(200);
+/// How long a waiting thread spins (and yields) before it parks.
+pub(crate) const SPIN: Duration = Duration::from_millis(20);
+
+/// After this long a waiting thread yields its core between checks.
+pub(crate) const YIELD_AFTER: Duration = Duration::from_micros(50);
 
 /// A reusable barrier for a fixed number of threads.
 #[derive(Debug)]
@@ -69,14 +76,20 @@ impl Barrier {
         while self.generation.load(Ordering::Acquire) == seen {
             std::hint::spin_loop();
             spins = spins.wrapping_add(1);
-            if spins.is_multiple_of(256) && start.elapsed() > SPIN {
-                let mut g = self.lock.lock().unwrap_or_else(|e| e.into_inner());
-                self.sleepers.fetch_add(1, Ordering::SeqCst);
-                while self.generation.load(Ordering::SeqCst) == seen {
-                    g = self.cv.wait(g).unwrap_or_else(|e| e.into_inner());
+            if spins.is_multiple_of(256) {
+                let waited = start.elapsed();
+                if waited > SPIN {
+                    let mut g = self.lock.lock().unwrap_or_else(|e| e.into_inner());
+                    self.sleepers.fetch_add(1, Ordering::SeqCst);
+                    while self.generation.load(Ordering::SeqCst) == seen {
+                        g = self.cv.wait(g).unwrap_or_else(|e| e.into_inner());
+                    }
+                    self.sleepers.fetch_sub(1, Ordering::SeqCst);
+                    return;
                 }
-                self.sleepers.fetch_sub(1, Ordering::SeqCst);
-                return;
+                if waited > YIELD_AFTER {
+                    std::thread::yield_now();
+                }
             }
         }
     }
