@@ -412,11 +412,13 @@ fn simplex_run(
 
 /// Fits the free effects of `spec` to `targets` with argmin's Nelder-Mead simplex on the
 /// optimiser coordinates of [`to_natural`] (no derivatives: the walk's objective is only
-/// piecewise smooth). Two starts, the seed's walk (every free effect at its neutral value)
-/// and the centre of the parameter box, share `max_evaluations` (overrun by at most one
-/// shrink, `n` evaluations); each restarts its simplex up to three times from its best point
+/// piecewise smooth). Three starts share `max_evaluations` (each start the same part of
+/// what is left; overrun by at most one shrink, `n` evaluations): the seed's walk (every
+/// free effect at its neutral value) and the two best points of a screening grid of `4^n`
+/// points (0, 1/3, 2/3, 1 of each box; when the budget is under `4^n + 6 (n + 1)`, the box
+/// centre instead). Each start restarts its simplex up to three times from its best point
 /// with a smaller simplex, since a collapsed simplex can stall short of the minimum of a
-/// piecewise-smooth objective. The better start wins.
+/// piecewise-smooth objective. The best start wins.
 pub fn fit_effects(targets: &[Target], spec: &FitSpec) -> Result<EffectFit, PegsError> {
     if targets.is_empty() {
         return Err(PegsError::Empty { what: "effect fit" });
@@ -442,12 +444,41 @@ pub fn fit_effects(targets: &[Target], spec: &FitSpec) -> Result<EffectFit, Pegs
         .zip(&objective.bounds)
         .map(|(&p, &b)| to_internal(p, b))
         .collect();
-    let u_centre = vec![0.0; n];
+    // Starts: the seed's walk, then the two best points of a screening grid (4 levels per
+    // parameter, at 0, 1/3, 2/3 and 1 of its box, bounds included; 4^n evaluations): the objective has
+    // several basins (a rebound with re-placement near the struck peg, or a slight rebound
+    // with lateral diffusion), and a simplex stays in the basin it starts in. Without the
+    // budget for the grid, the centre of the box is the second start.
     let min_budget = 2 * (n + 1);
-    let mut best: Option<SimplexRun> = None;
+    let grid_points = 4usize.pow(n as u32);
+    let mut starts = vec![u_start];
     let mut used = 0usize;
-    for u0 in [&u_start, &u_centre] {
-        let budget = spec.max_evaluations.saturating_sub(used) / if best.is_none() { 2 } else { 1 };
+    if spec.max_evaluations >= grid_points + 3 * min_budget {
+        const LEVELS: [f64; 4] = [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0];
+        let mut scored = Vec::with_capacity(grid_points);
+        for k in 0..grid_points {
+            let p: Vec<f64> = objective
+                .bounds
+                .iter()
+                .enumerate()
+                .map(|(i, &(lo, hi))| lo + LEVELS[(k / 4usize.pow(i as u32)) % 4] * (hi - lo))
+                .collect();
+            scored.push((objective.value(&p)?, p));
+        }
+        used += grid_points;
+        scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+        starts.extend(scored.iter().take(2).map(|(_, p)| {
+            p.iter()
+                .zip(&objective.bounds)
+                .map(|(&pi, &b)| to_internal(pi, b))
+                .collect::<Vec<f64>>()
+        }));
+    } else {
+        starts.push(vec![0.0; n]);
+    }
+    let mut best: Option<SimplexRun> = None;
+    for (k, u0) in starts.iter().enumerate() {
+        let budget = spec.max_evaluations.saturating_sub(used) / (starts.len() - k);
         if budget < min_budget {
             break;
         }
