@@ -486,9 +486,8 @@ impl Report {
     }
 }
 
-/// Read-only data of the force passes.
-struct Ctx<'a> {
-    pos: &'a [V3],
+/// Read-only data of the force passes that is fixed for a whole segment of steps.
+struct Fixed<'a> {
     radius: &'a [f64],
     icm: &'a [f64],
     mat: &'a [MaterialId],
@@ -501,12 +500,26 @@ struct Ctx<'a> {
     shifts: &'a [V3; 27],
     materials: &'a MaterialTable,
     law: &'a ContactLaw,
-    plane_state: &'a [(Plane, V3, V3)],
     gravity: V3,
     dt: f64,
     hist_dt: f64,
     overlap_limit: f64,
     plastic: bool,
+}
+
+/// Read-only data of one force pass: the segment's fixed data, the positions and the plane
+/// states of this step.
+struct Ctx<'a> {
+    pos: &'a [V3],
+    plane_state: &'a [(Plane, V3, V3)],
+    fixed: &'a Fixed<'a>,
+}
+
+impl<'a> std::ops::Deref for Ctx<'a> {
+    type Target = Fixed<'a>;
+    fn deref(&self) -> &Fixed<'a> {
+        self.fixed
+    }
 }
 
 impl Ctx<'_> {
@@ -826,31 +839,33 @@ impl System {
             plane_plastic: Shared::new(&mut self.plane_plastic),
             cross_buf: Shared::new(&mut self.cross_buf),
             block_work: Shared::new(&mut self.block_work),
-            radius: &p.radius,
-            icm: &p.inv_contact_mass,
-            mat: &p.material,
-            kind: &p.kind,
-            mass: &p.mass,
-            inertia: &p.inertia,
+            fixed: Fixed {
+                radius: &p.radius,
+                icm: &p.inv_contact_mass,
+                mat: &p.material,
+                kind: &p.kind,
+                mass: &p.mass,
+                inertia: &p.inertia,
+                lj: &self.list.j,
+                lshift: &self.list.shift,
+                row_start: &self.list.row_start,
+                shifts: &self.shifts,
+                materials: &self.materials,
+                law: &self.law,
+                gravity: self.gravity,
+                dt: self.params.dt,
+                hist_dt: if kick { self.params.dt } else { 0.0 },
+                overlap_limit: self.params.overlap_limit,
+                plastic,
+            },
             refp: &p.reference_position,
             image: &p.image,
             ref_pos: &self.ref_pos,
             li: &self.list.i,
-            lj: &self.list.j,
-            lshift: &self.list.shift,
-            row_start: &self.list.row_start,
-            shifts: &self.shifts,
-            materials: &self.materials,
-            law: &self.law,
             planes: &self.planes,
             motions: &self.motions,
             sbox: self.sbox,
-            gravity: self.gravity,
-            dt: self.params.dt,
-            hist_dt: if kick { self.params.dt } else { 0.0 },
             half_skin: 0.5 * self.params.skin,
-            overlap_limit: self.params.overlap_limit,
-            plastic,
             kick,
             barrier: Barrier::new(nt),
             slots: (0..nt).map(|_| Mutex::new(Slot::default())).collect(),
@@ -873,6 +888,7 @@ impl System {
         self.wall_work = wall_work;
         (done, end)
     }
+
     /// Wraps positions, reorders particles if due, rebuilds grid and neighbour list
     /// (carrying histories over) and the parallel partition.
     pub(crate) fn rebuild(&mut self) {
@@ -1322,31 +1338,15 @@ struct Team<'a> {
     plane_plastic: Shared<'a, PlasticMemory>,
     cross_buf: Shared<'a, Option<ContactForce>>,
     block_work: Shared<'a, f64>,
-    radius: &'a [f64],
-    icm: &'a [f64],
-    mat: &'a [MaterialId],
-    kind: &'a [ParticleKind],
-    mass: &'a [f64],
-    inertia: &'a [f64],
+    fixed: Fixed<'a>,
     refp: &'a [V3],
     image: &'a [[i32; 3]],
     ref_pos: &'a [V3],
     li: &'a [u32],
-    lj: &'a [u32],
-    lshift: &'a [u8],
-    row_start: &'a [u32],
-    shifts: &'a [V3; 27],
-    materials: &'a MaterialTable,
-    law: &'a ContactLaw,
     planes: &'a [Plane],
     motions: &'a [Motion],
     sbox: SimBox,
-    gravity: V3,
-    dt: f64,
-    hist_dt: f64,
     half_skin: f64,
-    overlap_limit: f64,
-    plastic: bool,
     kick: bool,
     barrier: Barrier,
     slots: Vec<Mutex<Slot>>,
@@ -1380,7 +1380,7 @@ impl Team<'_> {
                 if done == steps {
                     return (done, SegmentEnd::Done, (time, step, wall_work));
                 }
-                let t_new = time + self.dt;
+                let t_new = time + self.fixed.dt;
                 // SAFETY: drift pass, own range only (see `Team`); barrier below.
                 let (md2, bad) = unsafe { self.drift(t, t_new) };
                 {
@@ -1432,7 +1432,7 @@ impl Team<'_> {
             if self.kick && t == 0 {
                 // SAFETY: only pass B writes block work, two barriers from here.
                 let w = unsafe { self.block_work.all() };
-                wall_work += w.iter().sum::<f64>() * self.dt;
+                wall_work += w.iter().sum::<f64>() * self.fixed.dt;
             }
             if report.any() {
                 return (done, SegmentEnd::Forces(report), (time, step, wall_work));
@@ -1448,24 +1448,8 @@ impl Team<'_> {
         Ctx {
             // SAFETY: the caller's promise.
             pos: unsafe { self.pos.all() },
-            radius: self.radius,
-            icm: self.icm,
-            mat: self.mat,
-            kind: self.kind,
-            mass: self.mass,
-            inertia: self.inertia,
-            lj: self.lj,
-            lshift: self.lshift,
-            row_start: self.row_start,
-            shifts: self.shifts,
-            materials: self.materials,
-            law: self.law,
             plane_state,
-            gravity: self.gravity,
-            dt: self.dt,
-            hist_dt: self.hist_dt,
-            overlap_limit: self.overlap_limit,
-            plastic: self.plastic,
+            fixed: &self.fixed,
         }
     }
 
@@ -1477,7 +1461,7 @@ impl Team<'_> {
     /// Drift pass of the discipline of [`Team`].
     unsafe fn drift(&self, t: usize, t_new: f64) -> (f64, (u64, usize)) {
         let (a, b) = self.part.ranges[t];
-        let (dt, half) = (self.dt, 0.5 * self.dt);
+        let (dt, half) = (self.fixed.dt, 0.5 * self.fixed.dt);
         let sbox = &self.sbox;
         let lengths = sbox.lengths();
         // SAFETY: own range, written only by this thread in this pass.
@@ -1499,10 +1483,10 @@ impl Team<'_> {
             .enumerate()
         {
             let k = a + o;
-            match self.kind[k] {
+            match self.fixed.kind[k] {
                 ParticleKind::Free => {
-                    *v += force[k] * (half / self.mass[k]);
-                    *w += torque[k] * (half / self.inertia[k]);
+                    *v += force[k] * (half / self.fixed.mass[k]);
+                    *w += torque[k] * (half / self.fixed.inertia[k]);
                     *x += *v * dt;
                     if !(x[0].is_finite() && x[1].is_finite() && x[2].is_finite()) {
                         bad = bad.min((k as u64, 3));
@@ -1557,12 +1541,12 @@ impl Team<'_> {
         };
         for (slot, &pq) in buf.iter_mut().zip(&part.cross[c0..c1]) {
             let q = pq as usize;
-            let (i, j) = (self.li[q] as usize, self.lj[q] as usize);
+            let (i, j) = (self.li[q] as usize, self.fixed.lj[q] as usize);
             // SAFETY: pair `q` is in this share only (see above).
             let (spring, pm) = unsafe {
                 (
                     self.spring.get_mut(q),
-                    if self.plastic {
+                    if self.fixed.plastic {
                         Some(self.plastic_mem.get_mut(q))
                     } else {
                         None
@@ -1581,7 +1565,10 @@ impl Team<'_> {
     unsafe fn pass_b(&self, t: usize, plane_state: &[(Plane, V3, V3)]) -> Report {
         let part = self.part;
         let (a, b) = part.ranges[t];
-        let (p0, p1) = (self.row_start[a] as usize, self.row_start[b] as usize);
+        let (p0, p1) = (
+            self.fixed.row_start[a] as usize,
+            self.fixed.row_start[b] as usize,
+        );
         let np = self.planes.len();
         // SAFETY: everything mutable here belongs to range `t`; positions and cross slots
         // are read-only in pass B.
@@ -1598,13 +1585,13 @@ impl Team<'_> {
                     vel: self.vel.range_mut(a, b),
                     omega: self.omega.range_mut(a, b),
                     spring: self.spring.range_mut(p0, p1),
-                    plastic: if self.plastic {
+                    plastic: if self.fixed.plastic {
                         self.plastic_mem.range_mut(p0, p1)
                     } else {
                         self.plastic_mem.range_mut(0, 0)
                     },
                     plane_spring: self.plane_spring.range_mut(a * np, b * np),
-                    plane_plastic: if self.plastic {
+                    plane_plastic: if self.fixed.plastic {
                         self.plane_plastic.range_mut(a * np, b * np)
                     } else {
                         self.plane_plastic.range_mut(0, 0)
