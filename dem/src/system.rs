@@ -92,8 +92,11 @@ pub struct SystemBuilder {
 }
 
 /// Default least work (neighbour pairs plus free particles) per thread of a step: below it,
-/// the synchronisation of a thread costs more than its share of the pairs saves.
-pub const DEFAULT_PARALLEL_GRAIN: usize = 4096;
+/// the synchronisation and the cache traffic of a thread cost more than its share of the
+/// pairs saves. Measured on 2 cores: the demo chute (8,000 pairs plus particles) ran 1 s of
+/// flow in 5.4 s on one thread and 6.5 s on two; the peer chute tiled once (33,000) ran 1.6x
+/// faster on two threads.
+pub const DEFAULT_PARALLEL_GRAIN: usize = 8192;
 
 impl SystemBuilder {
     /// A builder for a system in `sbox` with the seed's `elastic` law, no gravity, time step
