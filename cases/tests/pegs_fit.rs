@@ -160,7 +160,10 @@ fn bootstrap_intervals_cover_a_known_acceleration() {
     let fit = fit_effects(&targets, &spec).unwrap();
     let iv = bootstrap_intervals(&targets, &spec, &fit, 12, 8).unwrap();
     assert_eq!(iv.len(), 1);
-    let i = iv[0];
+    let i = &iv[0];
+    assert_eq!((i.resamples, i.values.len()), (12, 12));
+    assert!(i.values.windows(2).all(|w| w[0] <= w[1]), "{i:?}");
+    assert!(i.values[0] <= i.lower && i.upper <= i.values[11], "{i:?}");
     assert!(i.lower <= i.upper && i.std > 0.0, "{i:?}");
     assert!(
         i.lower - 2.0 * i.std < 0.5 && 0.5 < i.upper + 2.0 * i.std,

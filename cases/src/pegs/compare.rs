@@ -97,7 +97,7 @@ pub fn walk_against_dem(
 }
 
 /// A fitted effect parameter with its bootstrap interval.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ParameterInterval {
     /// The effect.
     pub effect: WalkEffect,
@@ -113,6 +113,9 @@ pub struct ParameterInterval {
     /// interpolated between the two smallest and the two largest refits, and the range is
     /// only indicative).
     pub resamples: usize,
+    /// Every refitted value, sorted (shows when the refits split between basins of the
+    /// objective, which the quantiles alone hide).
+    pub values: Vec<f64>,
 }
 
 /// Bootstrap of an effect fit: every [`Target::Distribution`] sample is resampled with
@@ -187,6 +190,7 @@ pub fn bootstrap_intervals(
                 upper: q(0.975),
                 std: sd,
                 resamples,
+                values: v,
             }
         })
         .collect())
