@@ -26,7 +26,7 @@ use crate::integrate::{DEFAULT_RAYLEIGH_FRACTION, rayleigh_time};
 use crate::material::{Material, MaterialId, MaterialTable};
 use crate::observe::{Energy, Observer};
 use crate::particles::{ParticleKind, Particles, Sphere};
-use crate::team::{Barrier, Shared};
+use crate::team::{Barrier, PoisonOnPanic, Shared};
 use crate::walls::{Motion, MotionId, Plane};
 use nalgebra::Vector3;
 use std::sync::Mutex;
@@ -1374,6 +1374,8 @@ impl Team<'_> {
         steps: u64,
         forces_first: bool,
     ) -> (u64, SegmentEnd, Clock) {
+        // a panic here must not leave the other threads waiting at a barrier
+        let _guard = PoisonOnPanic(&self.barrier);
         let nt = self.slots.len();
         let mut done = 0u64;
         let mut pending = forces_first;

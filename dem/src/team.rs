@@ -22,7 +22,7 @@
 #![allow(unsafe_code)]
 
 use std::marker::PhantomData;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
@@ -39,6 +39,7 @@ pub(crate) struct Barrier {
     arrived: AtomicUsize,
     generation: AtomicUsize,
     sleepers: AtomicUsize,
+    poisoned: AtomicBool,
     lock: Mutex<()>,
     cv: Condvar,
 }
@@ -51,12 +52,30 @@ impl Barrier {
             arrived: AtomicUsize::new(0),
             generation: AtomicUsize::new(0),
             sleepers: AtomicUsize::new(0),
+            poisoned: AtomicBool::new(false),
             lock: Mutex::new(()),
             cv: Condvar::new(),
         }
     }
 
+    /// Marks the barrier broken (a member thread is unwinding): every waiting and every
+    /// later call of [`Barrier::wait`] panics instead of waiting for the lost thread forever.
+    pub fn poison(&self) {
+        self.poisoned.store(true, Ordering::SeqCst);
+        let _g = self.lock.lock().unwrap_or_else(|e| e.into_inner());
+        self.cv.notify_all();
+    }
+
+    fn check_poison(&self) {
+        if self.poisoned.load(Ordering::SeqCst) {
+            panic!("another thread of the DEM step team panicked");
+        }
+    }
+
     /// Blocks until all `n` threads have called `wait` for this generation.
+    ///
+    /// # Panics
+    /// If the barrier is poisoned (see [`Barrier::poison`]).
     pub fn wait(&self) {
         if self.n == 1 {
             return;
@@ -77,20 +96,38 @@ impl Barrier {
             std::hint::spin_loop();
             spins = spins.wrapping_add(1);
             if spins.is_multiple_of(256) {
+                self.check_poison();
                 let waited = start.elapsed();
                 if waited > SPIN {
                     let mut g = self.lock.lock().unwrap_or_else(|e| e.into_inner());
                     self.sleepers.fetch_add(1, Ordering::SeqCst);
-                    while self.generation.load(Ordering::SeqCst) == seen {
+                    while self.generation.load(Ordering::SeqCst) == seen
+                        && !self.poisoned.load(Ordering::SeqCst)
+                    {
                         g = self.cv.wait(g).unwrap_or_else(|e| e.into_inner());
                     }
                     self.sleepers.fetch_sub(1, Ordering::SeqCst);
+                    drop(g);
+                    if self.generation.load(Ordering::SeqCst) == seen {
+                        self.check_poison();
+                    }
                     return;
                 }
                 if waited > YIELD_AFTER {
                     std::thread::yield_now();
                 }
             }
+        }
+    }
+}
+
+/// Poisons its barrier if dropped while the thread unwinds (hold one per team thread).
+pub(crate) struct PoisonOnPanic<'a>(pub &'a Barrier);
+
+impl Drop for PoisonOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.poison();
         }
     }
 }
@@ -185,5 +222,36 @@ mod tests {
             }
         });
         assert_eq!(counter.load(Ordering::SeqCst), 2000 * n);
+    }
+
+    /// A thread that panics makes the others panic too instead of leaving them waiting.
+    #[test]
+    fn a_panicking_member_does_not_hang_the_team() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let r = std::panic::catch_unwind(|| {
+                let b = Barrier::new(3);
+                std::thread::scope(|s| {
+                    for t in 0..3 {
+                        let b = &b;
+                        s.spawn(move || {
+                            let _guard = PoisonOnPanic(b);
+                            b.wait();
+                            if t == 1 {
+                                // a long wait first, so the others park
+                                std::thread::sleep(SPIN * 2);
+                                panic!("member {t} fails");
+                            }
+                            b.wait();
+                        });
+                    }
+                });
+            });
+            let _ = tx.send(r.is_err());
+        });
+        let panicked = rx
+            .recv_timeout(Duration::from_secs(30))
+            .expect("the team hung after a member panicked");
+        assert!(panicked, "the scope must report the panic");
     }
 }
