@@ -229,3 +229,29 @@ fn curvature_error_of_the_acceleration_matches_its_closed_form() {
     let c = curvature_errors(&targets, &spec, &on_bound, 0.02).unwrap();
     assert!(c.standard_errors[0].is_none() && c.note.is_some(), "{c:?}");
 }
+
+#[test]
+fn fit_is_identical_for_any_thread_count() {
+    let targets = table10_experiment(0.05);
+    let spec = FitSpec {
+        free: vec![
+            WalkEffect::RollingAcceleration,
+            WalkEffect::TransverseJitter,
+        ],
+        fixed: WalkEffects::none(),
+        reading: Reading::default(),
+        trials: 500,
+        seed: 12,
+        max_evaluations: 60,
+    };
+    let fit_with = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| fit_effects(&targets, &spec).unwrap())
+    };
+    let (one, three) = (fit_with(1), fit_with(3));
+    assert_eq!(one, three);
+    assert!(one.evaluations <= 60 + 2, "{}", one.evaluations);
+}
