@@ -389,8 +389,10 @@ pub struct CompareArgs {
         default_values_t = ["speed_carryover".to_string(), "rolling_acceleration".to_string(), "lateral_spread".to_string(), "transverse_jitter".to_string()]
     )]
     pub fit: Vec<String>,
-    /// Largest number of objective evaluations of the fit, in [10, 100000].
-    #[arg(long, default_value_t = 400)]
+    /// Largest number of objective evaluations of the fit, in [10, 100000]. The DEM
+    /// objective has more than one basin: with 240-600 evaluations the three-effect fit of
+    /// docs/validation.md ends in the shallower one, with 1,500 in the deeper one.
+    #[arg(long, default_value_t = 1500)]
     pub max_evaluations: usize,
     /// Bootstrap resamples for the parameter intervals (0: none), in {0} or [2, 10000]; at
     /// least 20 for a 2.5-97.5% range that means something.
