@@ -539,11 +539,7 @@ impl System {
             return Err(bad("inconsistent array lengths"));
         }
         let grid = Grid::new(&sbox, &p.radius, skin);
-        let n_free = p
-            .kind
-            .iter()
-            .filter(|k| matches!(k, ParticleKind::Free))
-            .count();
+        let n_free = p.free_count();
         Ok(System {
             p,
             materials: MaterialTable::from_parts(mats, pairs),

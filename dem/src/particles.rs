@@ -122,6 +122,14 @@ impl Particles {
         matches!(self.kind[k], ParticleKind::Wall { .. })
     }
 
+    /// Number of free (integrated) particles.
+    pub fn free_count(&self) -> usize {
+        self.kind
+            .iter()
+            .filter(|k| matches!(k, ParticleKind::Free))
+            .count()
+    }
+
     /// Applies the permutation `perm` (new index -> old index) to every array.
     pub(crate) fn permute(&mut self, perm: &[u32]) {
         fn p<T: Clone>(v: &mut Vec<T>, perm: &[u32]) {

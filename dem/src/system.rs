@@ -417,12 +417,7 @@ impl SystemBuilder {
             n_free: 0,
             grain: self.parallel_grain,
         };
-        sys.n_free = sys
-            .p
-            .kind
-            .iter()
-            .filter(|k| matches!(k, ParticleKind::Free))
-            .count();
+        sys.n_free = sys.p.free_count();
         sys.rebuild();
         sys.compute_forces(false)?;
         sys.initial_energy = sys.mechanical_energy();
@@ -909,7 +904,8 @@ impl System {
         let reorder = self.params.reorder_interval > 0
             && self.n_builds.is_multiple_of(self.params.reorder_interval);
         self.n_builds += 1;
-        let mut remap: Option<Vec<u32>> = None;
+        // the reordering applied (new index -> old index), if any
+        let mut moved: Option<Vec<u32>> = None;
         if reorder {
             let level = &self.grid.levels[0];
             let mut keys: Vec<(u64, u32)> = (0..n)
@@ -923,10 +919,6 @@ impl System {
             keys.sort_unstable();
             let perm: Vec<u32> = keys.iter().map(|e| e.1).collect();
             if perm.iter().enumerate().any(|(a, &b)| a as u32 != b) {
-                let mut inv = vec![0u32; n];
-                for (new, &old) in perm.iter().enumerate() {
-                    inv[old as usize] = new as u32;
-                }
                 self.p.permute(&perm);
                 let np = self.planes.len();
                 if np > 0 {
@@ -953,7 +945,7 @@ impl System {
                     self.index_of_id[self.p.id[k] as usize] = k as u32;
                 }
                 self.grid = Grid::new(&self.sbox, &self.p.radius, self.params.skin);
-                remap = Some(inv);
+                moved = Some(perm);
             }
         }
         self.grid.fill(&self.sbox, &self.p.position);
@@ -970,7 +962,7 @@ impl System {
             n,
             &pairs,
             &old,
-            remap.as_deref(),
+            moved.as_deref(),
             self.law.normal.needs_plastic_memory(),
         );
         self.ref_pos.clone_from(&self.p.position);
@@ -1366,7 +1358,8 @@ impl Team<'_> {
         self.slots[t].lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// The step loop of thread `t` (range `t`). All threads return the same values.
+    /// The step loop of thread `t` (range `t`). All threads return the same step count and
+    /// end; only thread 0 accumulates the wall work, so its return is the segment's result.
     fn body(
         &self,
         t: usize,

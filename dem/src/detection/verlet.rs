@@ -200,14 +200,14 @@ pub(crate) fn find_pairs(
 }
 
 /// Builds the new list from sorted `pairs`, carrying over the histories of `old` (whose
-/// particle indices map to the new ones by `remap`, old -> new, when the particles were
-/// reordered). Every new pair looks its history up in its own row of the old list, so the
-/// build is parallel over pairs and its result does not depend on the thread count.
+/// particles were reordered by `perm`, new index -> old index, since it was built). Every
+/// new pair looks its history up in its own row of the old list, so the build is parallel
+/// over pairs and its result does not depend on the thread count.
 pub(crate) fn build_list(
     n: usize,
     pairs: &[(u64, u8)],
     old: &PairList,
-    remap: Option<&[u32]>,
+    perm: Option<&[u32]>,
     plastic: bool,
 ) -> PairList {
     let m = pairs.len();
@@ -226,18 +226,10 @@ pub(crate) fn build_list(
         Vec::new()
     };
     if old.len() > 0 && old.row_start.len() == n + 1 {
-        // new index -> old index
-        let perm: Option<Vec<u32>> = remap.map(|r| {
-            let mut perm = vec![0u32; n];
-            for (o, &nw) in r.iter().enumerate() {
-                perm[nw as usize] = o as u32;
-            }
-            perm
-        });
         // the old history of new pair (a, b): its spring on the new first particle
         let lookup = |q: usize| -> Option<(Vector3<f64>, PlasticMemory)> {
             let (a, b) = (i[q], j[q]);
-            let (oa, ob) = match &perm {
+            let (oa, ob) = match perm {
                 None => (a, b),
                 Some(p) => (p[a as usize], p[b as usize]),
             };
