@@ -46,4 +46,5 @@ pub use diagnose::{
     AutoDiagnosis, DiagnoseOptions, Diagnosis, Library, Verdict, diagnose, diagnose_auto,
 };
 pub use fit::{Fit, FitError, FitOptions, fit_model};
+pub use linalg::spd_inverse_diagonal;
 pub use problem::ContinuumForward;

@@ -46,6 +46,23 @@ pub(crate) fn cholesky_solve(a: &Mat, b: &[f64]) -> Option<Vec<f64>> {
     Some(x)
 }
 
+/// The diagonal of `A^-1` for a symmetric positive definite `A` (one Cholesky solve per unit
+/// vector), or `None` when `A` is empty or not numerically positive definite.
+pub fn spd_inverse_diagonal(a: &[Vec<f64>]) -> Option<Vec<f64>> {
+    let n = a.len();
+    if n == 0 {
+        return None;
+    }
+    let a = a.to_vec();
+    (0..n)
+        .map(|c| {
+            let mut e = vec![0.0; n];
+            e[c] = 1.0;
+            cholesky_solve(&a, &e).map(|x| x[c])
+        })
+        .collect()
+}
+
 /// Eigen-decomposition of a symmetric matrix by cyclic Jacobi rotations.
 /// Returns the eigenvalues and the eigenvectors as columns (`v[i][k]`: component `i` of
 /// eigenvector `k`).
@@ -127,6 +144,22 @@ pub(crate) fn spd_inverse(a: &Mat, rcond: f64) -> (Mat, Vec<bool>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn inverse_diagonal_of_an_spd_matrix() {
+        // A = [[4, 2, 0], [2, 3, 1], [0, 1, 2]], det 12; A^-1 diagonal (5, 8, 8) / 12.
+        let a = vec![
+            vec![4.0, 2.0, 0.0],
+            vec![2.0, 3.0, 1.0],
+            vec![0.0, 1.0, 2.0],
+        ];
+        let d = spd_inverse_diagonal(&a).unwrap();
+        for (x, want) in d.iter().zip([5.0 / 12.0, 8.0 / 12.0, 8.0 / 12.0]) {
+            assert!((x - want).abs() < 1e-12, "{d:?}");
+        }
+        assert!(spd_inverse_diagonal(&[vec![1.0, 2.0], vec![2.0, 1.0]]).is_none());
+        assert!(spd_inverse_diagonal(&[]).is_none());
+    }
 
     #[test]
     fn cholesky_solves_spd_system() {

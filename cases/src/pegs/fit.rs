@@ -621,7 +621,7 @@ pub fn curvature_errors(
         .iter()
         .map(|&i| inside.iter().map(|&j| hessian[i][j]).collect())
         .collect();
-    match cholesky_inverse_diagonal(&sub) {
+    match fitting::spd_inverse_diagonal(&sub) {
         Some(d) => {
             for (&i, di) in inside.iter().zip(d) {
                 standard_errors[i] = Some((2.0 * di).sqrt());
@@ -641,42 +641,6 @@ pub fn curvature_errors(
         standard_errors,
         note: (!notes.is_empty()).then(|| notes.join("; ")),
     })
-}
-
-/// The diagonal of `A^-1` for a symmetric positive definite `A` (Cholesky `A = L L^T`, then
-/// `[A^-1]_ii = sum_k [L^-1]_ki^2`), or `None` when `A` is not positive definite or empty.
-fn cholesky_inverse_diagonal(a: &[Vec<f64>]) -> Option<Vec<f64>> {
-    let n = a.len();
-    if n == 0 {
-        return None;
-    }
-    let mut l = vec![vec![0.0; n]; n];
-    for i in 0..n {
-        for j in 0..=i {
-            let s = a[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
-            if i == j {
-                if !(s.is_finite() && s > 0.0) {
-                    return None;
-                }
-                l[i][i] = s.sqrt();
-            } else {
-                l[i][j] = s / l[j][j];
-            }
-        }
-    }
-    // Columns of L^-1 by forward substitution.
-    // Entry c is sum_i [L^-1]_ic^2 = [L^-T L^-1]_cc = [A^-1]_cc.
-    let diag = (0..n)
-        .map(|c| {
-            let mut x = vec![0.0; n];
-            for i in c..n {
-                let rhs = if i == c { 1.0 } else { 0.0 };
-                x[i] = (rhs - (c..i).map(|k| l[i][k] * x[k]).sum::<f64>()) / l[i][i];
-            }
-            x.iter().map(|xi| xi * xi).sum()
-        })
-        .collect();
-    Some(diag)
 }
 
 /// The seed's Table 10 measurements on the Table 9 experiment (mean of 30 trials each):
@@ -714,22 +678,6 @@ mod tests {
         // Both bounds are reached at finite u.
         assert_eq!(to_natural(-std::f64::consts::FRAC_PI_2, b), -1.0);
         assert_eq!(to_natural(std::f64::consts::FRAC_PI_2, b), 3.0);
-    }
-
-    #[test]
-    fn cholesky_gives_the_diagonal_of_the_inverse() {
-        // A = [[4, 2, 0], [2, 3, 1], [0, 1, 2]], det 12; A^-1 diagonal (5, 8, 8) / 12.
-        let a = vec![
-            vec![4.0, 2.0, 0.0],
-            vec![2.0, 3.0, 1.0],
-            vec![0.0, 1.0, 2.0],
-        ];
-        let d = cholesky_inverse_diagonal(&a).unwrap();
-        for (x, want) in d.iter().zip([5.0 / 12.0, 8.0 / 12.0, 8.0 / 12.0]) {
-            assert!((x - want).abs() < 1e-12, "{d:?}");
-        }
-        assert!(cholesky_inverse_diagonal(&[vec![1.0, 2.0], vec![2.0, 1.0]]).is_none());
-        assert!(cholesky_inverse_diagonal(&[]).is_none());
     }
 
     /// `(p0 - 0.3)^2 + 10 (p1 - 0.7)^2` through the transform of the box [0, 1]^2.
