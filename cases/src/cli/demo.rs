@@ -38,6 +38,13 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
     };
     let origin = std::path::Path::new("<embedded demo.toml>");
     let out = args.out.clone();
-    super::run::execute(crate::chute::DEMO_TOML, origin, Some(args.out), mode, show)?;
+    super::run::execute(
+        crate::chute::DEMO_TOML,
+        origin,
+        &[],
+        Some(args.out),
+        mode,
+        show,
+    )?;
     super::report::write_report(&out).map(drop)
 }

@@ -26,6 +26,7 @@ pub mod resources;
 pub mod run;
 pub mod shell;
 pub mod solve;
+pub mod sweep;
 
 /// `segflow --version`: the crate version and the commit it was built from (`unknown` when
 /// built without git; `-dirty` when tracked files differed from the commit), see `build.rs`.
@@ -56,6 +57,8 @@ pub enum Command {
     Demo(demo::DemoArgs),
     /// Run a case file (TOML).
     Run(run::RunArgs),
+    /// Run a case once per value of one of its fields, and analyse across the points.
+    Sweep(sweep::SweepArgs),
     /// Coarse-grain particle files (LAMMPS/LIGGGHTS dumps) into a dataset of depth profiles.
     CoarseGrain(coarse_grain::CoarseGrainArgs),
     /// Solve the continuum segregation model described by a model file.
@@ -107,6 +110,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Demo(a) => demo::run(a),
         Command::Run(a) => run::run(a),
+        Command::Sweep(a) => sweep::run(a),
         Command::CoarseGrain(a) => coarse_grain::run(a),
         Command::Solve(a) => solve::run(a),
         Command::Predict(a) => predict::run(a),

@@ -4,9 +4,10 @@
 //! times against the walk), writing everything into the output folder.
 
 use super::output::print_json;
-use crate::framework::casefile::{Fields, read_header};
+use crate::framework::casefile::{Fields, Header, read_header};
+use crate::framework::overrides::{self, Override};
 use crate::framework::{self, Mode, RunError, System};
-use crate::systems::{SYSTEMS, chute, pegs};
+use crate::systems::{self, SYSTEMS, Visit, chute, pegs};
 use anyhow::Context;
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -34,6 +35,11 @@ pub struct RunArgs {
     /// Do not show progress.
     #[arg(long)]
     pub quiet: bool,
+    /// Change one field of the case before it runs: `KEY=VALUE`, KEY the dotted path as in
+    /// the case file (`chute.length`, `mixture.species[1].diameter`), VALUE a TOML literal
+    /// (a bare word is a string); repeatable. The run's `case.toml` holds the result.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = overrides::parse_set)]
+    pub set: Vec<Override>,
 }
 
 /// How the output is shown.
@@ -70,7 +76,8 @@ pub fn read_case(case: &Path) -> anyhow::Result<(String, PathBuf)> {
     ))
 }
 
-fn mode(resume: bool, force: bool) -> Mode {
+/// The mode of a run from its flags.
+pub fn mode(resume: bool, force: bool) -> Mode {
     match (resume, force) {
         (true, _) => Mode::Resume,
         (false, true) => Mode::Force,
@@ -78,38 +85,59 @@ fn mode(resume: bool, force: bool) -> Mode {
     }
 }
 
-/// Runs case text `text` (from `origin`) on the system its header names.
+/// The error for a `system` no system has: names the field, its line and the systems there are.
+pub fn unknown_system(text: &str, origin: &Path, header: &Header) -> anyhow::Error {
+    let names: Vec<String> = SYSTEMS.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+    let f = Fields::new(text, origin);
+    let at = text
+        .lines()
+        .take(header.line - 1)
+        .map(|l| l.len() + 1)
+        .sum();
+    f.err(
+        Some(at..at + 1),
+        header.key,
+        format!("\"{}\"", header.system),
+        &names.join(", "),
+    )
+    .into()
+}
+
+struct RunVisit<'a> {
+    text: &'a str,
+    origin: &'a Path,
+    out: Option<PathBuf>,
+    mode: Mode,
+    show: Show,
+}
+
+impl Visit for RunVisit<'_> {
+    type Output = anyhow::Result<()>;
+    fn visit<S: System>(self) -> anyhow::Result<()> {
+        run_system::<S>(self.text, self.origin, self.out, self.mode, self.show)
+    }
+}
+
+/// Runs case text `text` (from `origin`, with `sets` applied) on the system its header names.
 pub fn execute(
     text: &str,
     origin: &Path,
+    sets: &[Override],
     out: Option<PathBuf>,
     mode: Mode,
     show: Show,
 ) -> anyhow::Result<()> {
-    let header = read_header(text, origin)?;
-    match header.system.as_str() {
-        chute::PeriodicChute::NAME => {
-            run_system::<chute::PeriodicChute>(text, origin, out, mode, show)
-        }
-        pegs::PegSeparator::NAME => run_system::<pegs::PegSeparator>(text, origin, out, mode, show),
-        other => {
-            let names: Vec<String> = SYSTEMS.iter().map(|(n, _)| format!("\"{n}\"")).collect();
-            let f = Fields::new(text, origin);
-            let at = text
-                .lines()
-                .take(header.line - 1)
-                .map(|l| l.len() + 1)
-                .sum();
-            Err(f
-                .err(
-                    Some(at..at + 1),
-                    header.key,
-                    format!("\"{other}\""),
-                    &names.join(", "),
-                )
-                .into())
-        }
-    }
+    let text = overrides::apply(text, origin, sets)?;
+    let header = read_header(&text, origin)?;
+    let visit = RunVisit {
+        text: &text,
+        origin,
+        out,
+        mode,
+        show,
+    };
+    systems::dispatch(&header.system, visit)
+        .unwrap_or_else(|| Err(unknown_system(&text, origin, &header)))
 }
 
 fn run_system<S: System>(
@@ -156,6 +184,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     execute(
         &text,
         &origin,
+        &args.set,
         args.out,
         mode(args.resume, args.force),
         Show {

@@ -17,7 +17,9 @@
 //! - the run loop over realisations and samples, checkpoints (DEM state and recorders, one
 //!   checksum, one format version, the recorder checked against the DEM clock) and
 //!   `--resume` ([`run`], [`checkpoint`]);
-//! - the summary files `summary.json` and `summary.txt` (written atomically).
+//! - the summary files `summary.json` and `summary.txt` (written atomically);
+//! - `--set KEY=VALUE` edits of the case file ([`overrides`]) and sweeps over one field
+//!   with the system's analysis across the points ([`sweep`]).
 //!
 //! How to add a system: docs/architecture.md, "The case framework".
 
@@ -25,14 +27,17 @@ pub mod budget;
 pub mod casefile;
 pub mod checkpoint;
 pub mod outdir;
+pub mod overrides;
 pub mod progress;
 pub mod run;
+pub mod sweep;
 
 pub use budget::Sizes;
 pub use casefile::{CaseError, Fields};
 pub use checkpoint::layout_fingerprint;
 pub use outdir::{FolderError, Mode};
 pub use run::{Outcome, RunError, RunOptions, run};
+pub use sweep::{SweepOptions, SweepOutcome, SweepPoint, sweep};
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -164,4 +169,14 @@ pub trait System: Sized + 'static {
     /// A recorder with every field filled (no empty list, no `None`), for the layout
     /// fingerprint of the checkpoint.
     fn layout_sample() -> Self::Recorder;
+    /// The analysis across the points of a sweep over one case field (`segflow sweep`), in
+    /// the order the values were given; writes its own files into `dir` (the sweep folder)
+    /// and returns its findings in words. The default: none beyond the points' summaries.
+    fn sweep_analysis(
+        _points: &[SweepPoint<'_, Self>],
+        _dir: &Path,
+        _progress: bool,
+    ) -> Result<Option<String>, Self::Error> {
+        Ok(None)
+    }
 }

@@ -1,6 +1,6 @@
 //! The seed's systems on the case framework ([`crate::framework`]), one folder each whose
 //! files name the pipeline stages. `segflow run CASE` dispatches on the case file's
-//! `system` key ([`SYSTEMS`]).
+//! `system` key ([`SYSTEMS`], [`dispatch`]).
 
 pub mod chute;
 
@@ -16,3 +16,45 @@ pub const SYSTEMS: &[(&str, &str)] = &[
     ),
 ];
 pub mod pegs;
+
+use crate::framework::System;
+
+/// Something done with one system type, chosen at run time by its name ([`dispatch`]): the
+/// one place that maps `system` names to types, for `segflow run`, `segflow sweep` and
+/// whatever else takes a case file.
+pub trait Visit {
+    /// What the visit gives.
+    type Output;
+    /// Does it for system `S`.
+    fn visit<S: System>(self) -> Self::Output;
+}
+
+/// Calls `v` with the system named `name`; `None` when no system has that name.
+pub fn dispatch<V: Visit>(name: &str, v: V) -> Option<V::Output> {
+    Some(match name {
+        chute::PeriodicChute::NAME => v.visit::<chute::PeriodicChute>(),
+        pegs::PegSeparator::NAME => v.visit::<pegs::PegSeparator>(),
+        _ => return None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Name;
+    impl Visit for Name {
+        type Output = &'static str;
+        fn visit<S: System>(self) -> &'static str {
+            S::NAME
+        }
+    }
+
+    #[test]
+    fn every_listed_system_dispatches_to_itself() {
+        for (name, _) in SYSTEMS {
+            assert_eq!(dispatch(name, Name), Some(*name), "system {name}");
+        }
+        assert_eq!(dispatch("no_such_system", Name), None);
+    }
+}
