@@ -16,7 +16,9 @@
 //!   consensus model's parameters agree across the replicas within their intervals.
 //! - [`residuals`], [`stats`]: systematic regions in words, runs tests, correlations.
 //! - [`engine`], [`lm`], [`problem`]: the multi-start bounded Levenberg-Marquardt (an argmin
-//!   `Solver`) behind the fits, independent of the physics ([`problem::Forward`]).
+//!   `Solver`) behind the fits, independent of the physics ([`problem::Forward`]);
+//!   [`simplex`]: its derivative-free mode (argmin's Nelder-Mead on a box transform, with
+//!   curvature errors) for objectives that are not least squares, such as the peg walk's.
 //! - [`plot`]: SVG pictures; [`synth`]: seeded synthetic datasets.
 //!
 //! ```no_run
@@ -45,6 +47,7 @@ pub mod problem;
 pub mod progress;
 pub mod replicas;
 pub mod residuals;
+pub mod simplex;
 pub mod stats;
 pub mod synth;
 

@@ -25,8 +25,8 @@ pub struct CurvatureErrors {
     pub note: Option<String>,
 }
 
-/// Curvature errors of `fit`: the Hessian of the objective at the optimum by central
-/// differences with common random numbers (step `relative_step` times the width of each
+/// Curvature errors of `fit` ([`fitting::simplex::curvature`]): the Hessian of the objective
+/// at the optimum by central differences with common random numbers (step `relative_step` times the width of each
 /// parameter's box; `1 + 2n + 2n(n-1)` evaluations), inverted by Cholesky over the
 /// parameters that lie more than one step inside their bounds (the others are held at the
 /// optimum; a minimum on a bound has no curvature error). The covariance is `2 H^-1`, exact
@@ -51,43 +51,10 @@ pub fn curvature_errors(
     let objective = WalkObjective::new(targets, spec);
     let n = spec.free.len();
     let p0: Vec<f64> = fit.parameters.iter().map(|&(_, v)| v).collect();
-    let steps: Vec<f64> = objective
-        .bounds
-        .iter()
-        .map(|&(lo, hi)| relative_step * (hi - lo))
-        .collect();
-    let inside: Vec<usize> = (0..n)
-        .filter(|&i| {
-            let (lo, hi) = objective.bounds[i];
-            p0[i] - steps[i] >= lo && p0[i] + steps[i] <= hi
-        })
-        .collect();
-    let f0 = objective.value(&p0)?;
-    let at = |moves: &[(usize, f64)]| -> Result<f64, PegsError> {
-        let mut p = p0.clone();
-        for &(i, s) in moves {
-            p[i] += s * steps[i];
-        }
-        objective.value(&p)
-    };
-    let mut hessian = vec![vec![0.0; n]; n];
-    for (a, &i) in inside.iter().enumerate() {
-        let (fp, fm) = (at(&[(i, 1.0)])?, at(&[(i, -1.0)])?);
-        hessian[i][i] = (fp - 2.0 * f0 + fm) / (steps[i] * steps[i]);
-        for &j in &inside[..a] {
-            let h = (at(&[(i, 1.0), (j, 1.0)])?
-                - at(&[(i, 1.0), (j, -1.0)])?
-                - at(&[(i, -1.0), (j, 1.0)])?
-                + at(&[(i, -1.0), (j, -1.0)])?)
-                / (4.0 * steps[i] * steps[j]);
-            hessian[i][j] = h;
-            hessian[j][i] = h;
-        }
-    }
-    let mut standard_errors = vec![None; n];
+    let c = fitting::simplex::curvature(&objective, &p0, relative_step)?;
     let mut notes = Vec::new();
     let at_bound: Vec<&str> = (0..n)
-        .filter(|i| !inside.contains(i))
+        .filter(|&i| !c.inside[i])
         .map(|i| spec.free[i].name())
         .collect();
     if !at_bound.is_empty() {
@@ -96,28 +63,18 @@ pub fn curvature_errors(
             at_bound.join(", ")
         ));
     }
-    let sub: Vec<Vec<f64>> = inside
-        .iter()
-        .map(|&i| inside.iter().map(|&j| hessian[i][j]).collect())
-        .collect();
-    match fitting::spd_inverse_diagonal(&sub) {
-        Some(d) => {
-            for (&i, di) in inside.iter().zip(d) {
-                standard_errors[i] = Some((2.0 * di).sqrt());
-            }
-        }
-        None if !inside.is_empty() => notes.push(
+    if !c.positive_definite && c.inside.iter().any(|&i| i) {
+        notes.push(
             "Hessian not positive definite at this step (the common-random-number objective \
              is piecewise flat on this scale)"
                 .into(),
-        ),
-        None => {}
+        );
     }
     Ok(CurvatureErrors {
         effects: spec.free.clone(),
-        steps,
-        hessian,
-        standard_errors,
+        steps: c.steps,
+        hessian: c.hessian,
+        standard_errors: c.standard_errors,
         note: (!notes.is_empty()).then(|| notes.join("; ")),
     })
 }
