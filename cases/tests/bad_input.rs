@@ -352,3 +352,70 @@ fn case_errors_point_at_what_the_user_wrote() {
         "{m}"
     );
 }
+
+/// A copy of the LIGGGHTS replica `a` with its profiles.csv rows filtered by `keep`.
+fn replica_copy(to: &Path, keep: impl Fn(&str) -> bool) {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/liggghts-bidisperse/a");
+    std::fs::create_dir_all(to).unwrap();
+    std::fs::copy(src.join("dataset.toml"), to.join("dataset.toml")).unwrap();
+    let csv = std::fs::read_to_string(src.join("profiles.csv")).unwrap();
+    let mut lines = csv.lines();
+    let mut out = format!("{}\n", lines.next().unwrap());
+    for l in lines.filter(|l| keep(l)) {
+        out.push_str(l);
+        out.push('\n');
+    }
+    std::fs::write(to.join("profiles.csv"), out).unwrap();
+}
+
+#[test]
+fn replicas_of_different_cases_are_refused_naming_the_file_and_the_column() {
+    let d = tempfile::tempdir().unwrap();
+    let a = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/liggghts-bidisperse/a");
+    // fewer sampling times: the last time dropped
+    let fewer = d.path().join("fewer");
+    let csv = std::fs::read_to_string(a.join("profiles.csv")).unwrap();
+    let last_t = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .to_string();
+    replica_copy(&fewer, |l| l.split(',').next() != Some(last_t.as_str()));
+    let o = segflow()
+        .args(["diagnose", a.to_str().unwrap(), "--replica"])
+        .arg(&fewer)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("replica") && e.contains("fewer") && e.contains("column `t`"),
+        "{e}"
+    );
+    // other species: d_large changed
+    let other = d.path().join("other");
+    replica_copy(&other, |_| true);
+    let toml = std::fs::read_to_string(other.join("dataset.toml")).unwrap();
+    let changed: Vec<String> = toml
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with("d_large") {
+                "d_large = 0.006".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    std::fs::write(other.join("dataset.toml"), changed.join("\n")).unwrap();
+    let o = segflow()
+        .args(["diagnose", a.to_str().unwrap(), "--replica"])
+        .arg(&other)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("other") && e.contains("d_large"), "{e}");
+}

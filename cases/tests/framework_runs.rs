@@ -206,6 +206,17 @@ fn damaged_or_foreign_checkpoints_are_refused_with_the_reason() {
     std::fs::write(&ck, &bad).unwrap();
     let e = resume().unwrap_err().to_string();
     assert!(e.contains("format version 9, this build reads 1"), "{e}");
+    // a damaged length of the recorder part near 2^64, checksum re-summed (it wrapped
+    // the bounds check before: a panic or a slice past the end)
+    let mut bad = good.clone();
+    bad[36..44].copy_from_slice(&(u64::MAX - 3).to_le_bytes());
+    let sum = bad[36..].iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    bad[28..36].copy_from_slice(&sum.to_le_bytes());
+    std::fs::write(&ck, &bad).unwrap();
+    let e = resume().unwrap_err().to_string();
+    assert!(e.contains("truncated: the recorder part claims"), "{e}");
     // a file of the engine alone, or of the former chute format
     std::fs::write(&ck, b"SFCHUTE1........").unwrap();
     let e = resume().unwrap_err().to_string();

@@ -3,8 +3,10 @@
 //!
 //! Targets: `case` (chute case files), `dataset` (dataset.toml + profiles.csv), `dump`
 //! (LAMMPS/LIGGGHTS dumps and their conversion to a dataset), `datafile` (LAMMPS data files),
-//! `checkpoint` (DEM checkpoints, checksum re-summed so the content is reached), `model`
-//! (model files of `segflow solve`), `cli` (the command line: every subcommand's options,
+//! `checkpoint` (DEM checkpoints, checksum re-summed so the content is reached), `framework`
+//! (the case framework's checkpoints of both systems, from real stopped runs; checksum
+//! re-summed), `model` (model files of `segflow solve`), `report` (the HTML report from a
+//! folder's fit.json, diagnosis.json and summary.json), `cli` (the command line: every subcommand's options,
 //! parsed; `predict` also run). A finding (panic, allocation over 1 GiB, execution over 20 s,
 //! an error message that names no file, says line 0 or prints Rust debug text) is saved under
 //! `fuzz/findings/` and counted; the exit status is 1 when there is one.
@@ -28,9 +30,15 @@ const DUMP_SMALL: &str = include_str!("../corpus/small.dump");
 const DUMP_TWO: &str = include_str!("../corpus/two_frames.dump");
 const DATA_SMALL: &str = include_str!("../corpus/small.data");
 const MODEL: &str = include_str!("../corpus/model.toml");
+const CASE_TINY_CHUTE: &str = include_str!("../corpus/case_tiny_chute.toml");
+const REPORT_FIT: &str = include_str!("../corpus/report_fit.json");
+const REPORT_DIAGNOSIS: &str = include_str!("../corpus/report_diagnosis.json");
+const REPORT_SUMMARY: &str = include_str!("../corpus/report_summary.json");
 
 /// Separates dataset.toml from profiles.csv in a `dataset` input.
 const CSV_MARK: &str = "\n#### profiles.csv ####\n";
+/// Separates the files of a `report` input.
+const REPORT_MARKS: [&str; 2] = ["\n#### diagnosis.json ####\n", "\n#### summary.json ####\n"];
 
 fn no_fixup(_: &mut [u8], _: &mut Unstructured<'_>) {}
 
@@ -343,6 +351,168 @@ fn checkpoint_target() -> Target {
     }
 }
 
+/// Framework checkpoints (`checkpoint.bin` of `segflow run`) of both systems, from real
+/// runs stopped part way: the peg trials (recorders only) and a tiny chute (recorder in
+/// progress and the engine state).
+fn framework_seeds() -> Vec<Vec<u8>> {
+    use cases::framework::{self, Mode, RunOptions, System};
+    use cases::systems::{chute::PeriodicChute, pegs::PegSeparator};
+    let dir = scratch().join("framework-seeds");
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = |name: &str, stop| RunOptions {
+        out: dir.join(name),
+        mode: Mode::Fresh,
+        progress: false,
+        stop_after: Some(stop),
+    };
+    let pegs = CASE_PEGS
+        .replace("length = 0.208", "length = 0.03")
+        .replace("\ntrials = 200", "\ntrials = 4");
+    let pc = PegSeparator::parse(&pegs, Path::new("pegs.toml")).expect("seed pegs case");
+    let p = framework::run::<PegSeparator>(&pc, &pegs, &opts("pegs", 2)).expect("seed pegs run");
+    let cc = PeriodicChute::parse(CASE_TINY_CHUTE, Path::new("tiny.toml")).expect("seed chute");
+    let c = framework::run::<PeriodicChute>(&cc, CASE_TINY_CHUTE, &opts("chute", 10))
+        .expect("seed chute run");
+    let seeds = [p.dir, c.dir]
+        .iter()
+        .map(|d| std::fs::read(d.join("checkpoint.bin")).expect("seed checkpoint"))
+        .collect();
+    let _ = std::fs::remove_dir_all(&dir);
+    seeds
+}
+
+/// Re-sums the framework checkpoint's checksum (nine inputs in ten).
+fn framework_fixup(input: &mut [u8], u: &mut Unstructured<'_>) {
+    if input.len() >= 36 && u.int_in_range(0..=9u8).unwrap_or(0) != 0 {
+        let sum = fnv1a(&input[36..]);
+        input[28..36].copy_from_slice(&sum.to_le_bytes());
+    }
+}
+
+fn framework_target() -> Target {
+    use cases::framework::checkpoint::read;
+    use cases::systems::{chute::PeriodicChute, pegs::PegSeparator};
+    let path = scratch().join("fuzz-case.ckp");
+    let mut n = 0u64;
+    Target {
+        name: "framework",
+        seeds: framework_seeds(),
+        dictionary: vec![
+            "\"finished\"",
+            "\"current\"",
+            "\"case_json\"",
+            "\"system\"",
+            "\"pegs\"",
+            "\"periodic_chute\"",
+            "\"f:3ff0000000000000\"",
+            "null",
+            "[]",
+        ],
+        binary: true,
+        fixup: framework_fixup,
+        exec: Box::new(move |input| {
+            std::fs::write(&path, input).expect("write checkpoint");
+            let named = "fuzz-case.ckp";
+            let pegs = read::<PegSeparator>(&path);
+            let chute = read::<PeriodicChute>(&path);
+            let mut ok = Vec::new();
+            let mut refused = Vec::new();
+            for (name, r) in [
+                ("pegs", pegs.map(|(s, d)| (s.finished.len(), d))),
+                ("chute", chute.map(|(s, d)| (s.finished.len(), d))),
+            ] {
+                match r {
+                    Ok((k, sys)) => {
+                        if let Some(mut sys) = sys {
+                            n += 1;
+                            if n % 8 == 0
+                                && let Err(err) = sys.run(2, &mut [])
+                            {
+                                return judge(chain(&err), "", false);
+                            }
+                        }
+                        ok.push(format!("{name}: {k} finished"));
+                    }
+                    Err(e) => match judge(e.to_string(), named, true) {
+                        Outcome::Err(m) => refused.push(format!("{name}: {m}")),
+                        bad => return bad,
+                    },
+                }
+            }
+            if ok.is_empty() {
+                Outcome::Err(refused.join(" | "))
+            } else {
+                Outcome::Ok(ok.join(", "))
+            }
+        }),
+    }
+}
+
+/// The HTML report of a folder from its fit.json, diagnosis.json and summary.json.
+fn report_target() -> Target {
+    let dir = scratch().join("report");
+    std::fs::create_dir_all(&dir).expect("report folder");
+    let seed = format!(
+        "{REPORT_FIT}{}{REPORT_DIAGNOSIS}{}{REPORT_SUMMARY}",
+        REPORT_MARKS[0], REPORT_MARKS[1]
+    );
+    Target {
+        name: "report",
+        seeds: vec![seed.into()],
+        dictionary: vec![
+            "null",
+            "[]",
+            "{}",
+            "1e308",
+            "-1",
+            "\"NaN\"",
+            "true",
+            "\"effects\"",
+            "\"params\"",
+            "\"steps\"",
+            "\"verdict\"",
+            "\"chi2_red\"",
+            "\"analysis\"",
+            "\"history\"",
+            "\"rows\"",
+            "\"name\"",
+            "\"value\"",
+            "\"std_err\"",
+            "\"<script>alert(1)</script>\"",
+        ],
+        binary: false,
+        fixup: no_fixup,
+        exec: Box::new(move |input| {
+            let t = text(input);
+            let (fit, rest) = t.split_once(REPORT_MARKS[0]).unwrap_or((&t, ""));
+            let (diag, summary) = rest.split_once(REPORT_MARKS[1]).unwrap_or((rest, ""));
+            for (name, body) in [
+                ("fit.json", fit),
+                ("diagnosis.json", diag),
+                ("summary.json", summary),
+            ] {
+                let p = dir.join(name);
+                if body.is_empty() {
+                    let _ = std::fs::remove_file(&p);
+                } else {
+                    std::fs::write(&p, body).expect("write report input");
+                }
+            }
+            match cases::cli::report::render(&dir) {
+                Ok(html) => {
+                    // whatever the input, no raw markup from it reaches the page
+                    if html.contains("<script>alert") {
+                        Outcome::BadMessage("input markup reached the page unescaped".into())
+                    } else {
+                        Outcome::Ok(format!("{} bytes", html.len() / 1000 * 1000))
+                    }
+                }
+                Err(e) => judge(format!("{e:#}"), ".json", true),
+            }
+        }),
+    }
+}
+
 fn model_target() -> Target {
     let path = scratch().join("fuzz-model.toml");
     Target {
@@ -489,24 +659,28 @@ fn target(name: &str) -> Option<Target> {
         "checkpoint" => checkpoint_target(),
         "model" => model_target(),
         "cli" => cli_target(),
+        "framework" => framework_target(),
+        "report" => report_target(),
         _ => return None,
     })
 }
 
-const TARGETS: [&str; 7] = [
+const TARGETS: [&str; 9] = [
     "case",
     "dataset",
     "dump",
     "datafile",
     "checkpoint",
+    "framework",
     "model",
+    "report",
     "cli",
 ];
 
 fn main() -> std::process::ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let usage = "usage: segflow-fuzz TARGET|all [--execs N] [--seconds S] [--seed K]\n\
-                 targets: case dataset dump datafile checkpoint model cli";
+                 targets: case dataset dump datafile checkpoint framework model report cli";
     let Some(which) = args.first() else {
         eprintln!("{usage}");
         return std::process::ExitCode::from(2);

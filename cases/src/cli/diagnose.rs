@@ -70,6 +70,10 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<()> {
         for p in &args.replicas {
             all.push(load_dataset(p)?);
         }
+        let paths: Vec<&std::path::Path> = std::iter::once(args.dataset.as_path())
+            .chain(args.replicas.iter().map(|p| p.as_path()))
+            .collect();
+        super::replicas::check_same_case(&paths, &all)?;
         return super::replicas::run(&all, &model, &opts, args.json).with_context(ctx);
     }
     if args.auto {

@@ -21,6 +21,63 @@ fn held_out(sets: &[Dataset]) -> Option<Vec<f64>> {
     same.then(|| crate::chute::replicas::held_out_chi2(sets))
 }
 
+/// Replicas are realisations of one case: the same species, the same number of bins and
+/// the same sampling times (each may have its own depth). Anything else is refused with the
+/// file and the field that differs, before any fit runs.
+pub(crate) fn check_same_case(paths: &[&std::path::Path], sets: &[Dataset]) -> anyhow::Result<()> {
+    let (Some(first), Some(p0)) = (sets.first(), paths.first()) else {
+        return Ok(());
+    };
+    let prof0 = first.profiles()?;
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300);
+    for (d, p) in sets.iter().zip(paths).skip(1) {
+        let prof = d.profiles()?;
+        let differs = |what: &str, a: String, b: String| {
+            anyhow::anyhow!(
+                "replica {}: {what} is {b}, {a} in {} (replicas must be realisations of one \
+                 case: the same species, bins and sampling times)",
+                p.display(),
+                p0.display()
+            )
+        };
+        for (name, a, b) in [
+            ("dataset.toml `d_small`", first.d_small, d.d_small),
+            ("dataset.toml `d_large`", first.d_large, d.d_large),
+        ] {
+            if !close(a, b) {
+                return Err(differs(name, format!("{a} m"), format!("{b} m")));
+            }
+        }
+        if prof.n_bins() != prof0.n_bins() {
+            return Err(differs(
+                "the number of bins (profiles.csv column `y`)",
+                prof0.n_bins().to_string(),
+                prof.n_bins().to_string(),
+            ));
+        }
+        let moved = prof
+            .times
+            .iter()
+            .zip(&prof0.times)
+            .position(|(&a, &b)| (a - b).abs() > 1e-6 * b.abs().max(1.0));
+        let sampling = match moved {
+            Some(k) => Some((
+                format!("t = {} s at time {k}", prof0.times[k]),
+                format!("t = {} s", prof.times[k]),
+            )),
+            None if prof.times.len() != prof0.times.len() => Some((
+                format!("{} times", prof0.times.len()),
+                format!("{} times", prof.times.len()),
+            )),
+            None => None,
+        };
+        if let Some((a, b)) = sampling {
+            return Err(differs("the sampling (profiles.csv column `t`)", a, b));
+        }
+    }
+    Ok(())
+}
+
 /// Onsets of one realisation, like for like: the DEM's `t_95` of IS (from the dataset's
 /// provenance, written by `segflow coarse-grain`), the consensus model's from the 1D solver
 /// on the same bins and initial profile (`chute::analyse::model_onset`), and the closed-form

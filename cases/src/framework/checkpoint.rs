@@ -201,10 +201,15 @@ pub fn read<S: System>(
     if body.len() < 8 {
         return Err(bad("truncated".into()));
     }
-    let n = u64::from_le_bytes(body[..8].try_into().expect("8 bytes")) as usize;
-    if body.len() < 8 + n {
-        return Err(bad("truncated".into()));
+    let n = u64::from_le_bytes(body[..8].try_into().expect("8 bytes"));
+    // compared in u64: a damaged length near 2^64 must not wrap
+    if n > (body.len() - 8) as u64 {
+        return Err(bad(format!(
+            "truncated: the recorder part claims {n} bytes, {} follow",
+            body.len() - 8
+        )));
     }
+    let n = n as usize;
     let mut value: serde_json::Value =
         serde_json::from_slice(&body[8..8 + n]).map_err(|e| bad(format!("recorder state: {e}")))?;
     exact_floats(&mut value, false);
