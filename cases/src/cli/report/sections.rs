@@ -1,183 +1,13 @@
-//! `segflow report OUT [--file PATH]`: one self-contained HTML page (inline CSS and SVG, no
-//! network, no external file) of what an output folder holds: the summary, the parameters
-//! with their intervals and the predictions, where the model fails, the error history and
-//! every picture.
-//!
-//! It reads what the commands write and shows what it finds; a section whose file is not in
-//! the folder says so:
-//!
-//! ```text
-//! OUT/summary.txt, summary.json   `segflow run` / `segflow demo`: the summary, run facts
-//! OUT/fit.json                    `segflow fit --json` (or the run's fit of the source's model)
-//! OUT/diagnosis.json              `segflow diagnose [--auto] --json` (or the run's diagnosis)
-//! OUT/**/*.svg, *.png             pictures (`--plots DIR`, OUT/plots); SVGs are inlined
-//! OUT/**/*.csv, *.json            listed as the folder's data files
-//! ```
-//!
-//! The page is written to `OUT/report.html` (atomically) unless `--file` says otherwise.
-//! `segflow demo` writes it at the end of its run.
+//! The sections of the report page, each from the JSON the commands write (absent files
+//! say so in their section).
 
-use crate::fsutil::write_atomic;
+use super::html::{base64, esc, interval, num, scalar, scalar_text};
 use anyhow::Context;
-use clap::Args;
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Arguments of `segflow report`.
-#[derive(Debug, Args)]
-pub struct ReportArgs {
-    /// The output folder (of `segflow run`, `segflow demo`, or holding the JSON of
-    /// `segflow fit --json` / `segflow diagnose --json` as fit.json / diagnosis.json).
-    #[arg(value_name = "OUT")]
-    pub out: PathBuf,
-    /// Where to write the page (default OUT/report.html).
-    #[arg(long, value_name = "PATH")]
-    pub file: Option<PathBuf>,
-}
-
-/// Runs `segflow report`.
-pub fn run(args: ReportArgs) -> anyhow::Result<()> {
-    let path = write_report_to(&args.out, args.file.as_deref())?;
-    println!("wrote {}", path.display());
-    Ok(())
-}
-
-/// Writes `OUT/report.html`; returns its path.
-pub fn write_report(out: &Path) -> anyhow::Result<PathBuf> {
-    write_report_to(out, None)
-}
-
-/// Writes the report of `out` to `file` (default `OUT/report.html`); returns the path.
-pub fn write_report_to(out: &Path, file: Option<&Path>) -> anyhow::Result<PathBuf> {
-    if !out.is_dir() {
-        return Err(super::UsageError(format!(
-            "{} is not a folder (give the output folder of a run, or one holding fit.json / \
-             diagnosis.json)",
-            out.display()
-        ))
-        .into());
-    }
-    let path = file.map_or_else(|| out.join("report.html"), Path::to_path_buf);
-    let html = render(out)?;
-    write_atomic(&path, html.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
-    Ok(path)
-}
-
-/// The section ids of the page, in order (the test suite checks them in the rendered page).
-pub const SECTIONS: [&str; 6] = [
-    "summary",
-    "parameters",
-    "failures",
-    "history",
-    "pictures",
-    "files",
-];
-
-/// The HTML page of the folder `out`.
-pub fn render(out: &Path) -> anyhow::Result<String> {
-    let fit = read_json(&out.join("fit.json"))?;
-    let diagnosis = read_json(&out.join("diagnosis.json"))?;
-    let summary_json = read_json(&out.join("summary.json"))?;
-    let summary_txt = match std::fs::read_to_string(out.join("summary.txt")) {
-        Ok(t) => Some(t),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-        Err(e) => {
-            return Err(e)
-                .with_context(|| format!("reading {}", out.join("summary.txt").display()));
-        }
-    };
-    let files = list_files(out)?;
-    let title = format!(
-        "segflow report: {}",
-        out.file_name().map_or_else(
-            || out.display().to_string(),
-            |n| n.to_string_lossy().into_owned()
-        )
-    );
-
-    let mut h = String::new();
-    h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
-    h.push_str("<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n");
-    let _ = writeln!(h, "<title>{}</title>", esc(&title));
-    h.push_str(STYLE);
-    h.push_str("</head>\n<body>\n");
-    let _ = writeln!(h, "<h1>{}</h1>", esc(&title));
-    let _ = writeln!(
-        h,
-        "<p class=\"meta\">folder <code>{}</code>; written by segflow {}</p>",
-        esc(&out.display().to_string()),
-        esc(super::VERSION)
-    );
-    h.push_str("<nav><a href=\"#summary\">Summary</a> <a href=\"#parameters\">Parameters</a> \
-                <a href=\"#failures\">Where the model fails</a> <a href=\"#history\">Error history</a> \
-                <a href=\"#pictures\">Pictures</a> <a href=\"#files\">Data files</a></nav>\n");
-
-    section_summary(
-        &mut h,
-        summary_txt.as_deref(),
-        summary_json.as_ref(),
-        fit.as_ref(),
-        diagnosis.as_ref(),
-    );
-    section_parameters(&mut h, fit.as_ref(), diagnosis.as_ref());
-    section_failures(&mut h, diagnosis.as_ref());
-    section_history(&mut h, diagnosis.as_ref(), summary_json.as_ref());
-    section_pictures(&mut h, out, &files)?;
-    section_files(&mut h, out, &files);
-    h.push_str(CHECK_SCRIPT);
-    h.push_str("</body>\n</html>\n");
-    Ok(h)
-}
-
-/// A JSON file of the folder, `None` when absent; a file that is there but not JSON is an
-/// error naming it.
-fn read_json(path: &Path) -> anyhow::Result<Option<Value>> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
-    };
-    serde_json::from_str(&text).map(Some).map_err(|e| {
-        anyhow::anyhow!(
-            "{}: line {}, column {}: not JSON: {e}",
-            path.display(),
-            e.line(),
-            e.column()
-        )
-    })
-}
-
-/// Every file under `out` (sorted, relative), hidden files and folders left out, at most
-/// six folders deep and 5000 files (a run's VTK frames are many but are not shown).
-fn list_files(out: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    fn walk(root: &Path, dir: &Path, depth: usize, acc: &mut Vec<PathBuf>) -> anyhow::Result<()> {
-        let mut entries: Vec<_> = std::fs::read_dir(dir)
-            .with_context(|| format!("reading folder {}", dir.display()))?
-            .filter_map(Result::ok)
-            .collect();
-        entries.sort_by_key(|e| e.file_name());
-        for e in entries {
-            let name = e.file_name();
-            if name.to_string_lossy().starts_with('.') || acc.len() >= 5000 {
-                continue;
-            }
-            let p = e.path();
-            let ft = e.file_type()?;
-            if ft.is_dir() && depth < 6 {
-                walk(root, &p, depth + 1, acc)?;
-            } else if ft.is_file() {
-                acc.push(p.strip_prefix(root).unwrap_or(&p).to_path_buf());
-            }
-        }
-        Ok(())
-    }
-    let mut acc = Vec::new();
-    walk(out, out, 0, &mut acc)?;
-    Ok(acc)
-}
-
-fn section_summary(
+pub(super) fn section_summary(
     h: &mut String,
     txt: Option<&str>,
     summary: Option<&Value>,
@@ -255,7 +85,7 @@ fn effects(fit: &Value) -> String {
 
 /// Parameter rows (name, value, std_err, ci95, note) of a `params` value: an object by name
 /// (`{"beta": {"value": ..}}`) or an array of objects with `name`.
-fn param_rows(params: &Value) -> Vec<[String; 5]> {
+pub(super) fn param_rows(params: &Value) -> Vec<[String; 5]> {
     let one = |name: &str, p: &Value| -> [String; 5] {
         let note = match (p.get("at_bound"), p.get("undetermined")) {
             (Some(b), _) if !b.is_null() => format!("at its {} bound: no interval", scalar_text(b)),
@@ -337,7 +167,7 @@ fn fit_tables(h: &mut String, caption: &str, fit: &Value) {
     }
 }
 
-fn section_parameters(h: &mut String, fit: Option<&Value>, diagnosis: Option<&Value>) {
+pub(super) fn section_parameters(h: &mut String, fit: Option<&Value>, diagnosis: Option<&Value>) {
     h.push_str("<section id=\"parameters\">\n<h2>Parameters and intervals</h2>\n");
     let final_fit = diagnosis.and_then(|d| d.get("final"));
     match (fit, final_fit) {
@@ -362,7 +192,7 @@ fn section_parameters(h: &mut String, fit: Option<&Value>, diagnosis: Option<&Va
     h.push_str("</section>\n");
 }
 
-fn section_failures(h: &mut String, diagnosis: Option<&Value>) {
+pub(super) fn section_failures(h: &mut String, diagnosis: Option<&Value>) {
     h.push_str("<section id=\"failures\">\n<h2>Where the model fails</h2>\n");
     let Some(d) = diagnosis else {
         h.push_str("<p class=\"absent\">no diagnosis.json in this folder</p>\n</section>\n");
@@ -440,7 +270,7 @@ fn section_failures(h: &mut String, diagnosis: Option<&Value>) {
     h.push_str("</section>\n");
 }
 
-fn section_history(h: &mut String, diagnosis: Option<&Value>, summary: Option<&Value>) {
+pub(super) fn section_history(h: &mut String, diagnosis: Option<&Value>, summary: Option<&Value>) {
     h.push_str("<section id=\"history\">\n<h2>Error history</h2>\n");
     let steps = diagnosis
         .and_then(|d| d.get("steps"))
@@ -543,7 +373,11 @@ fn history_bars(steps: &[Value]) -> String {
     s
 }
 
-fn section_pictures(h: &mut String, out: &Path, files: &[PathBuf]) -> anyhow::Result<()> {
+pub(super) fn section_pictures(
+    h: &mut String,
+    out: &Path,
+    files: &[PathBuf],
+) -> anyhow::Result<()> {
     h.push_str("<section id=\"pictures\">\n<h2>Pictures</h2>\n");
     let mut n = 0;
     for rel in files {
@@ -588,7 +422,7 @@ fn section_pictures(h: &mut String, out: &Path, files: &[PathBuf]) -> anyhow::Re
 /// An SVG document as markup to place in the page: without its XML declaration and doctype.
 /// One that holds script, event handlers or foreign content (not written by segflow) is
 /// shown through an `<img>` instead, where a browser runs none of it.
-fn inline_svg(text: &str) -> String {
+pub(super) fn inline_svg(text: &str) -> String {
     let lower = text.to_ascii_lowercase();
     let active = lower.contains("<script")
         || lower.contains("javascript:")
@@ -619,7 +453,7 @@ fn has_event_attribute(lower: &str) -> bool {
     })
 }
 
-fn section_files(h: &mut String, out: &Path, files: &[PathBuf]) {
+pub(super) fn section_files(h: &mut String, out: &Path, files: &[PathBuf]) {
     h.push_str("<section id=\"files\">\n<h2>Data files</h2>\n");
     let data: Vec<&PathBuf> = files
         .iter()
@@ -664,168 +498,4 @@ fn first_line(path: &Path) -> String {
         .and_then(Result::ok)
         .map(|l| l.chars().take(200).collect())
         .unwrap_or_default()
-}
-
-/// HTML-escaped text (also safe inside attribute values).
-fn esc(s: &str) -> String {
-    let mut o = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => o.push_str("&amp;"),
-            '<' => o.push_str("&lt;"),
-            '>' => o.push_str("&gt;"),
-            '"' => o.push_str("&quot;"),
-            '\'' => o.push_str("&#39;"),
-            c if c.is_control() && c != '\n' && c != '\t' => {
-                let _ = write!(o, "&#{};", c as u32);
-            }
-            c => o.push(c),
-        }
-    }
-    o
-}
-
-/// A number for a table: five significant figures, scientific where large or small; `-`
-/// where missing.
-fn num(v: Option<&Value>) -> String {
-    match v {
-        Some(Value::Number(n)) => match (n.as_i64(), n.as_f64()) {
-            (Some(i), _) => i.to_string(),
-            (None, Some(0.0)) => "0".into(),
-            (None, Some(x)) if x.abs() >= 1e5 || x.abs() < 1e-3 => format!("{x:.4e}"),
-            (None, Some(x)) => {
-                let digits = (4 - x.abs().log10().floor() as i32).clamp(0, 8) as usize;
-                format!("{x:.digits$}")
-            }
-            _ => "-".into(),
-        },
-        Some(Value::Null) | None => "-".into(),
-        Some(other) => esc(&scalar_text(other)),
-    }
-}
-
-fn interval(v: Option<&Value>) -> String {
-    match v.and_then(Value::as_array) {
-        Some(a) if a.len() == 2 => format!("[{}, {}]", num(a.first()), num(a.get(1))),
-        _ => "-".into(),
-    }
-}
-
-fn scalar_text(v: &Value) -> String {
-    match v {
-        Value::String(s) => s.clone(),
-        other => other.to_string(),
-    }
-}
-
-fn scalar(v: &Value) -> String {
-    match v {
-        Value::Number(_) => num(Some(v)),
-        other => esc(&scalar_text(other)),
-    }
-}
-
-/// Standard base64 (RFC 4648, with padding), for pictures embedded as data URIs.
-fn base64(bytes: &[u8]) -> String {
-    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut o = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [
-            chunk[0],
-            chunk.get(1).copied().unwrap_or(0),
-            chunk.get(2).copied().unwrap_or(0),
-        ];
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        for i in 0..4 {
-            if i <= chunk.len() {
-                o.push(A[((n >> (18 - 6 * i)) & 63) as usize] as char);
-            } else {
-                o.push('=');
-            }
-        }
-    }
-    o
-}
-
-const STYLE: &str = "<style>
-body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 1100px; padding: 0 1em; color: #222; }
-h1 { font-size: 1.5em; } h2 { border-bottom: 1px solid #ccc; padding-bottom: 0.2em; margin-top: 1.6em; }
-nav a { margin-right: 1em; } .meta, .caption, .absent { color: #666; } .absent { font-style: italic; }
-table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }
-caption { text-align: left; font-weight: bold; padding: 0.3em 0; }
-th, td { border: 1px solid #ddd; padding: 0.25em 0.6em; text-align: left; vertical-align: top; }
-th { background: #f4f4f4; } tr.accepted td { background: #eef8ee; }
-pre.summary { background: #f7f7f7; padding: 0.8em; overflow-x: auto; white-space: pre-wrap; }
-.verdict { font-weight: 500; } figure.picture { display: inline-block; margin: 0.5em; vertical-align: top; }
-figure.picture svg, figure.picture img { max-width: 100%; height: auto; border: 1px solid #eee; }
-figcaption { font-size: 0.85em; color: #555; text-align: center; }
-</style>
-";
-
-/// Checks in the page itself that it rendered: every section is there and every inline
-/// picture has a size; the result is written into the page (`#render-check`) so that a
-/// headless browser's dump shows it, and a failure is a console error.
-const CHECK_SCRIPT: &str = "<p id=\"render-check\" class=\"meta\"></p>
-<script>
-(function () {
-  var ids = ['summary', 'parameters', 'failures', 'history', 'pictures', 'files'];
-  var missing = ids.filter(function (id) { return !document.getElementById(id); });
-  var svgs = document.querySelectorAll('svg');
-  var empty = 0;
-  svgs.forEach(function (s) { var r = s.getBoundingClientRect(); if (!(r.width > 0 && r.height > 0)) { empty++; } });
-  var text = 'rendered: ' + (ids.length - missing.length) + ' sections, ' + svgs.length + ' inline pictures, ' + empty + ' empty';
-  document.getElementById('render-check').textContent = text;
-  if (missing.length || empty) { console.error('segflow report: ' + text + '; missing ' + missing.join(', ')); }
-})();
-</script>
-";
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn base64_matches_rfc4648_vectors() {
-        for (input, want) in [
-            ("", ""),
-            ("f", "Zg=="),
-            ("fo", "Zm8="),
-            ("foo", "Zm9v"),
-            ("foob", "Zm9vYg=="),
-            ("fooba", "Zm9vYmE="),
-            ("foobar", "Zm9vYmFy"),
-        ] {
-            assert_eq!(base64(input.as_bytes()), want);
-        }
-    }
-
-    #[test]
-    fn text_is_escaped() {
-        assert_eq!(
-            esc("a<b & \"c\" 'd'\u{1b}"),
-            "a&lt;b &amp; &quot;c&quot; &#39;d&#39;&#27;"
-        );
-    }
-
-    #[test]
-    fn svg_with_script_is_not_inlined() {
-        let plain = "<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\"></svg>\n";
-        assert!(inline_svg(plain).starts_with("<svg"));
-        let active = "<svg xmlns=\"http://www.w3.org/2000/svg\"><script>alert(1)</script></svg>";
-        assert!(inline_svg(active).starts_with("<img"));
-        let handler = "<svg xmlns=\"http://www.w3.org/2000/svg\" onload=\"alert(1)\"></svg>";
-        assert!(inline_svg(handler).starts_with("<img"));
-        let words = "<svg xmlns=\"http://www.w3.org/2000/svg\"><text>onset = 2 s</text></svg>";
-        assert!(inline_svg(words).starts_with("<svg"));
-    }
-
-    #[test]
-    fn params_in_either_shape_give_the_same_rows() {
-        let by_name =
-            serde_json::json!({"beta": {"value": 2.5, "std_err": 0.1, "ci95": [2.3, 2.7]}});
-        let list =
-            serde_json::json!([{"name": "beta", "value": 2.5, "std_err": 0.1, "ci95": [2.3, 2.7]}]);
-        assert_eq!(param_rows(&by_name), param_rows(&list));
-        assert_eq!(param_rows(&by_name)[0][3], "[2.3000, 2.7000]");
-    }
 }
