@@ -77,6 +77,91 @@ pub struct PipelineOutput {
     pub run: RunFacts,
     /// The analysis (`None` when `analysis.fit = false` or the run stopped early).
     pub analysis: Option<Analysis>,
+    /// With two or more replicas and a fit: each replica diagnosed on its own and the
+    /// consensus ([`fitting::diagnose_replicas`]; the whole of it in `replicas.json`).
+    pub replicas: Option<ReplicaFacts>,
+}
+
+/// The replica diagnosis in brief: is the diagnosed model reproducible across realisations?
+#[derive(Debug, Clone, Serialize)]
+pub struct ReplicaFacts {
+    /// Effects and artefacts every replica's diagnosis selected.
+    pub selected_by_all: Vec<String>,
+    /// Those selected by some replicas only, with how many.
+    pub selected_by_some: Vec<(String, usize)>,
+    /// Per replica: what its own diagnosis selected, its final `chi2_red` and verdict.
+    pub per_replica: Vec<(Vec<String>, f64, String)>,
+    /// The consensus model's parameters across the replicas.
+    pub agreement: Vec<fitting::replicas::ParamAgreement>,
+    /// Same selection everywhere and every parameter agreeing within its intervals.
+    pub reproducible: bool,
+}
+
+impl ReplicaFacts {
+    fn of(r: &fitting::ReplicaDiagnosis) -> Self {
+        ReplicaFacts {
+            selected_by_all: r.selected_by_all.clone(),
+            selected_by_some: r.selected_by_some.clone(),
+            per_replica: r
+                .runs
+                .iter()
+                .map(|a| {
+                    (
+                        fitting::replicas::selected(a),
+                        a.final_fit().chi2_red,
+                        a.last().verdict.as_str().to_string(),
+                    )
+                })
+                .collect(),
+            agreement: r.agreement.clone(),
+            reproducible: r.reproducible,
+        }
+    }
+
+    fn text(&self) -> String {
+        let list = |v: &[String]| {
+            if v.is_empty() {
+                "none".to_string()
+            } else {
+                v.join(", ")
+            }
+        };
+        let mut s = format!(
+            "replica diagnosis ({} realisations, each on its own): selected by all: {}",
+            self.per_replica.len(),
+            list(&self.selected_by_all)
+        );
+        if !self.selected_by_some.is_empty() {
+            let some: Vec<String> = self
+                .selected_by_some
+                .iter()
+                .map(|(e, k)| format!("{e} ({k} of {})", self.per_replica.len()))
+                .collect();
+            s.push_str(&format!("; by some only: {}", some.join(", ")));
+        }
+        s.push('\n');
+        for p in &self.agreement {
+            s.push_str(&format!(
+                "  {}: {} across the replicas{}\n",
+                p.name,
+                if p.agrees {
+                    "agrees within the 95 % intervals"
+                } else {
+                    "does not agree"
+                },
+                p.max_abs_z
+                    .map(|z| format!(" (largest |z| = {z:.2})"))
+                    .unwrap_or_default()
+            ));
+        }
+        s.push_str(if self.reproducible {
+            "  the diagnosis is reproducible across the realisations\n"
+        } else {
+            "  the diagnosis is NOT reproducible across the realisations: trust only what all \
+             selected (replicas.json)\n"
+        });
+        s
+    }
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), ChuteError> {
@@ -266,6 +351,10 @@ pub fn summary_text(o: &PipelineOutput) -> String {
         Some(a) => {
             s.push('\n');
             s.push_str(&analyse::summary_text(a));
+            if let Some(r) = &o.replicas {
+                s.push('\n');
+                s.push_str(&r.text());
+            }
         }
         None if r.complete => s.push_str("no fit requested (analysis.fit = false)\n"),
         None => {}
@@ -375,6 +464,18 @@ pub fn analyse_run(
         );
         analysis = Some(a);
     }
+    let mut replica_facts = None;
+    if case.fit && n >= 2 {
+        let r = fitting::diagnose_replicas(&sets, &analyse::seed_model(), diagnose)
+            .map_err(analyse::AnalysisError::from)?;
+        write(
+            &out.join("replicas.json"),
+            serde_json::to_string_pretty(&r.to_json())
+                .expect("json")
+                .as_bytes(),
+        )?;
+        replica_facts = Some(ReplicaFacts::of(&r));
+    }
     write_plots(
         out,
         &samples,
@@ -398,5 +499,9 @@ pub fn analyse_run(
         replicas: case.replicas,
         errors,
     };
-    Ok(PipelineOutput { run, analysis })
+    Ok(PipelineOutput {
+        run,
+        analysis,
+        replicas: replica_facts,
+    })
 }
