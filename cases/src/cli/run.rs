@@ -6,7 +6,7 @@
 use super::output::print_json;
 use crate::framework::casefile::{Fields, read_header};
 use crate::framework::{self, Mode, RunError, System};
-use crate::systems::{SYSTEMS, chute, pegs};
+use crate::systems::{SYSTEMS, chute, pegs, ratchet};
 use anyhow::Context;
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// The case file (TOML, see docs/cases.md), or the name of an embedded case:
-    /// `periodic_chute` (the source's full-size case), `demo` or `pegs`.
+    /// `periodic_chute` (the source's full-size case), `demo`, `pegs` or `ratchet`.
     pub case: PathBuf,
     /// Output folder (default `segflow-out/<case name>`); a run works in `OUT.partial` and
     /// renames it into place when complete.
@@ -56,9 +56,10 @@ pub fn read_case(case: &Path) -> anyhow::Result<(String, PathBuf)> {
         Some("periodic_chute") => chute::PERIODIC_CHUTE_TOML,
         Some("demo") => chute::DEMO_TOML,
         Some("pegs") => pegs::PEGS_TOML,
+        Some("ratchet") => ratchet::RATCHET_TOML,
         _ => {
             return Err(super::UsageError(format!(
-                "case file {} does not exist (embedded cases: periodic_chute, demo, pegs)",
+                "case file {} does not exist (embedded cases: periodic_chute, demo, pegs, ratchet)",
                 case.display()
             ))
             .into());
@@ -92,6 +93,7 @@ pub fn execute(
             run_system::<chute::PeriodicChute>(text, origin, out, mode, show)
         }
         pegs::PegSeparator::NAME => run_system::<pegs::PegSeparator>(text, origin, out, mode, show),
+        ratchet::Ratchet::NAME => run_system::<ratchet::Ratchet>(text, origin, out, mode, show),
         other => {
             let names: Vec<String> = SYSTEMS.iter().map(|(n, _)| format!("\"{n}\"")).collect();
             let f = Fields::new(text, origin);

@@ -14,5 +14,10 @@ pub const SYSTEMS: &[(&str, &str)] = &[
         "pegs",
         "peg separator, single particles through a lattice of pegs (section 5.1.2.2)",
     ),
+    (
+        "ratchet",
+        "vibrated sawtooth ratchet, horizontal separation of a binary mixture (section 5.2)",
+    ),
 ];
 pub mod pegs;
+pub mod ratchet;

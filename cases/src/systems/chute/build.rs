@@ -103,8 +103,9 @@ fn dist2(a: [f64; 3], b: [f64; 3], lx: f64, ly: f64) -> f64 {
     dx * dx + dy * dy + dz * dz
 }
 
-/// A uniform cell grid for overlap checks during placement (periodic in x and y).
-struct PlacementGrid {
+/// A uniform cell grid for overlap checks during placement (periodic in x and y; the
+/// ratchet's placement uses it too).
+pub(crate) struct PlacementGrid {
     cell: f64,
     n: [usize; 3],
     z_lo: f64,
@@ -116,7 +117,7 @@ struct PlacementGrid {
 }
 
 impl PlacementGrid {
-    fn new(lx: f64, ly: f64, z_lo: f64, z_hi: f64, cell: f64) -> Self {
+    pub(crate) fn new(lx: f64, ly: f64, z_lo: f64, z_hi: f64, cell: f64) -> Self {
         let n = [
             ((lx / cell).floor() as usize).max(1),
             ((ly / cell).floor() as usize).max(1),
@@ -155,7 +156,7 @@ impl PlacementGrid {
         }
     }
 
-    fn free(&self, p: [f64; 3], r: f64) -> bool {
+    pub(crate) fn free(&self, p: [f64; 3], r: f64) -> bool {
         let c = self.index(p);
         for x in Self::around(c[0], self.n[0]) {
             for y in Self::around(c[1], self.n[1]) {
@@ -173,7 +174,7 @@ impl PlacementGrid {
         true
     }
 
-    fn insert(&mut self, p: [f64; 3], r: f64) {
+    pub(crate) fn insert(&mut self, p: [f64; 3], r: f64) {
         let c = self.index(p);
         let k = (c[0] as usize * self.n[1] + c[1] as usize) * self.n[2] + c[2] as usize;
         self.cells[k].push(self.pos.len());
