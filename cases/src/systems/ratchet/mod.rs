@@ -171,6 +171,39 @@ impl framework::System for Ratchet {
     fn layout_sample() -> RatchetRecorder {
         record::layout_sample()
     }
+
+    /// The shape of the sweep in the terms of the source's Figs. 68-69 (minimum, switches
+    /// of direction, opposite directions, largest difference) over the points with a
+    /// numeric value: `ratchet_sweep.csv` and `ratchet_sweep.json` in the sweep folder.
+    fn sweep_analysis(
+        points: &[framework::SweepPoint<'_, Self>],
+        dir: &Path,
+        _progress: bool,
+    ) -> Result<Option<String>, RatchetError> {
+        let Some(key) = points.first().map(|p| p.key) else {
+            return Ok(None);
+        };
+        let numeric: Vec<(f64, &RatchetSummary)> = points
+            .iter()
+            .filter_map(|p| p.value.map(|v| (v, p.summary)))
+            .collect();
+        let Some(a) = sweep_analysis(&numeric) else {
+            return Ok(None);
+        };
+        let write = |name: &str, bytes: &[u8]| {
+            let p = dir.join(name);
+            crate::fsutil::write_atomic(&p, bytes)
+                .map_err(|source| RatchetError::Write { path: p, source })
+        };
+        write("ratchet_sweep.csv", analyse::sweep_csv(&a, key).as_bytes())?;
+        write(
+            "ratchet_sweep.json",
+            serde_json::to_string_pretty(&a)
+                .expect("the sweep analysis serialises")
+                .as_bytes(),
+        )?;
+        Ok(Some(analyse::sweep_text(&a, key)))
+    }
 }
 
 #[cfg(test)]
