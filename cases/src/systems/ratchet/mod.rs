@@ -70,11 +70,9 @@ impl framework::System for Ratchet {
         let n = case.particle_count() as f64 + build::base_spheres(case).len() as f64;
         let samples = case.samples();
         let ns = case.species.len() as f64;
-        let dists = if case.distribution_every > 0 {
-            (samples / case.distribution_every + 1) as f64
-        } else {
-            0.0
-        };
+        let dists = samples
+            .checked_div(case.distribution_every)
+            .map_or(0.0, |k| (k + 1) as f64);
         let rec = 12.0 * case.particle_count() as f64
             + samples as f64 * (40.0 + 16.0 * ns)
             + dists * (40.0 + 4.0 * ns * case.bins as f64);

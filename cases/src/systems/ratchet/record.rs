@@ -157,10 +157,10 @@ impl RatchetRecorder {
     ) -> Result<(), dem::io::vtk::VtkError> {
         self.samples.push(self.measure(case, sys));
         let n = (self.samples.len() - 1) as u64;
-        if case.distribution_every > 0 && n % case.distribution_every == 0 {
+        if case.distribution_every > 0 && n.is_multiple_of(case.distribution_every) {
             self.distributions.push(self.distribution(case, sys));
         }
-        if case.vtk_every > 0 && n % case.vtk_every == 0 {
+        if case.vtk_every > 0 && n.is_multiple_of(case.vtk_every) {
             self.write_vtk(case, sys, dir)?;
         }
         Ok(())
