@@ -248,4 +248,43 @@ mod tests {
             assert!(d <= 0.5 * c.sphere_diameter * (1.0 + 1e-9), "gap {d}");
         }
     }
+
+    #[test]
+    fn end_and_side_walls_keep_the_mixture_in_its_region() {
+        let text = RATCHET_TOML
+            .replace("teeth = 20", "teeth = 10")
+            .replace("layers = 10.0", "layers = 2.0")
+            .replace("ends = \"periodic\"", "ends = \"walls\"")
+            .replace("sides = \"periodic\"", "sides = \"walls\"")
+            .replace("[run]", "[initial]\nregion = [20.0, 28.0]\n\n[run]");
+        let c = parse(&text, Path::new("r.toml")).unwrap();
+        assert_eq!((c.ends, c.sides), (Bounds::Walls, Bounds::Walls));
+        let (sys, walls) = build(&c, 0).unwrap();
+        assert_eq!(walls, base_spheres(&c).len());
+        // two end walls and two side walls vibrate with the base; the lid is fixed
+        assert_eq!(sys.planes().len(), 5);
+        assert_eq!(
+            sys.planes()
+                .iter()
+                .filter(|p| p.motion == motion(&c))
+                .count(),
+            4
+        );
+        let p = sys.particles();
+        let mut free = 0;
+        for k in 0..p.len() {
+            if !p.is_wall(k) {
+                free += 1;
+                let (x, y, r) = (p.position[k].x, p.position[k].y, p.radius[k]);
+                assert!(
+                    x - r >= 20.0 * c.d - 1e-12 && x + r <= 28.0 * c.d + 1e-12,
+                    "x {x}"
+                );
+                assert!(y - r >= -1e-12 && y + r <= c.width + 1e-12, "y {y}");
+            }
+        }
+        assert_eq!(free, c.particle_count());
+        // the base closes at the far end wall
+        assert!(base_spheres(&c).iter().any(|q| q[0] == c.length));
+    }
 }

@@ -269,4 +269,26 @@ mod tests {
             c.warnings
         );
     }
+
+    #[test]
+    fn density_mixture_is_light_minus_heavy() {
+        let text = RATCHET_TOML
+            .replace("diameter = 1.125e-3", "diameter = 2.25e-3")
+            .replace(
+                "name = \"small\"\ndiameter = 2.25e-3\nmaterial = \"soft\"",
+                "name = \"heavy\"\ndiameter = 2.25e-3\nmaterial = \"heavy\"",
+            )
+            .replace(
+                "[contact]",
+                "[materials.heavy]\nyoungs_modulus = 1.0e6\npoisson_ratio = 0.3\n\
+                 density = 5000.0\nrestitution = 0.7\n\n[contact]",
+            );
+        let c = Ratchet::parse(&text, Path::new("r.toml")).unwrap();
+        assert_eq!(c.density(1), 5000.0);
+        // equal volumes of equal spheres: equal counts
+        assert_eq!(c.species[0].count, c.species[1].count);
+        assert_eq!(analyse::order(&c), (0, 1, "light - heavy".to_string()));
+        let s = Ratchet::parse(RATCHET_TOML, Path::new("r.toml")).unwrap();
+        assert_eq!(analyse::order(&s), (1, 0, "small - big".to_string()));
+    }
 }
