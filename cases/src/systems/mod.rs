@@ -14,8 +14,13 @@ pub const SYSTEMS: &[(&str, &str)] = &[
         "pegs",
         "peg separator, single particles through a lattice of pegs (section 5.1.2.2)",
     ),
+    (
+        "ratchet",
+        "vibrated sawtooth ratchet, horizontal separation of a binary mixture (section 5.2)",
+    ),
 ];
 pub mod pegs;
+pub mod ratchet;
 
 use crate::framework::System;
 
@@ -34,6 +39,7 @@ pub fn dispatch<V: Visit>(name: &str, v: V) -> Option<V::Output> {
     Some(match name {
         chute::PeriodicChute::NAME => v.visit::<chute::PeriodicChute>(),
         pegs::PegSeparator::NAME => v.visit::<pegs::PegSeparator>(),
+        ratchet::Ratchet::NAME => v.visit::<ratchet::Ratchet>(),
         _ => return None,
     })
 }
