@@ -197,7 +197,7 @@ pub struct TumblerPrediction {
     /// Midpoint shear rate gamma_dot_0 (1/s): eq. 3.2, or the value given.
     pub gamma_dot_0: f64,
     /// Whether `gamma_dot_0` came from eq. 3.2 (`eq_3_2`) or was given (`given`).
-    pub gamma_dot_0_from: &'static str,
+    pub gamma_dot_0_from: String,
     /// Layer thickness at the midpoint `delta_0 = L (omega / gamma_dot_0)^{1/2}` (m).
     pub delta_0: f64,
     /// Mean residence time in the layer `tau = 2 pi / (omega gamma_dot_0)^{1/2}` (s).
@@ -333,7 +333,7 @@ pub fn tumbler(inp: &TumblerInputs) -> Result<TumblerPrediction, TheoryError> {
         half_chord,
         froude,
         gamma_dot_0: gamma,
-        gamma_dot_0_from: from,
+        gamma_dot_0_from: from.to_string(),
         delta_0,
         tau_mean: 1.0 / f_e,
         f_e,

@@ -3,12 +3,17 @@
 //! `system` key ([`SYSTEMS`]).
 
 pub mod chute;
+pub mod drum;
 
 /// The `system` values a case file may name, with one line on each.
 pub const SYSTEMS: &[(&str, &str)] = &[
     (
         "periodic_chute",
         "periodic chute, segregation of a bidisperse mixture (section 4.4.2.4)",
+    ),
+    (
+        "drum",
+        "rotating drum with baffles, layer passes and mixing against revolutions (chapter 3)",
     ),
     (
         "pegs",

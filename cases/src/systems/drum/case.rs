@@ -1,0 +1,817 @@
+//! The drum's case file: the framework header, `[drum]`, `[baffle]`, `[[species]]`,
+//! `[material]` (the engine's [`dem::Material`]), `[start]`, `[run]`, `[analysis]`, resolved
+//! into a validated [`DrumCase`]. Errors name the file, the line and the field.
+
+use crate::framework::casefile::{CaseError, End, Fields, parse_raw};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use toml::Spanned;
+
+/// The embedded drum case: the source's drum (section 3.3, Table 2 "soft").
+pub const DRUM_TOML: &str = include_str!("../../../cases/drum.toml");
+
+/// The case file as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDrum {
+    /// Format version.
+    pub version: Spanned<i64>,
+    /// Must be `drum`.
+    pub system: Spanned<String>,
+    /// Short name.
+    pub name: Option<Spanned<String>>,
+    /// Seed of the placement (replica `k` uses `seed + k`).
+    pub seed: Spanned<i64>,
+    /// Replicas (default 1).
+    pub replicas: Option<Spanned<i64>>,
+    /// The drum.
+    pub drum: RawVessel,
+    /// The baffle (default none).
+    #[serde(default)]
+    pub baffle: RawBaffle,
+    /// One or two species.
+    pub species: Vec<RawSpecies>,
+    /// The material of particles, drum, baffles and end plates.
+    pub material: Spanned<dem::Material>,
+    /// The initial state.
+    #[serde(default)]
+    pub start: RawStart,
+    /// Run length and sampling.
+    pub run: RawRun,
+    /// Analysis.
+    #[serde(default)]
+    pub analysis: RawAnalysis,
+}
+
+/// `[drum]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawVessel {
+    /// Inner diameter D (m).
+    pub diameter: Spanned<f64>,
+    /// Axial depth (m).
+    pub depth: Spanned<f64>,
+    /// `walled` (flat end plates) or `periodic` along the axis.
+    pub axial: Option<Spanned<String>>,
+    /// Rotation rate (revolutions per minute).
+    pub rpm: Spanned<f64>,
+    /// Fill fraction of the cross-section.
+    pub fill: Spanned<f64>,
+    /// Solid fraction of the settled bed, for the particle count (default 0.6).
+    pub packing: Option<Spanned<f64>>,
+    /// Diameter of the drum's wall particles (m; default the smallest species').
+    pub wall_sphere_diameter: Option<Spanned<f64>>,
+    /// Gravity (m/s^2, default 9.81).
+    pub gravity: Option<Spanned<f64>>,
+}
+
+/// `[baffle]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBaffle {
+    /// `none`, `flat`, `S`, `reverse_S`, `C`, `X`, `wall`.
+    pub shape: Option<Spanned<String>>,
+    /// Effective length L / D (default 0.5; wall baffles 0.25).
+    pub length: Option<Spanned<f64>>,
+    /// Amplitude A / L of `S`, `reverse_S`, `C` (default 0.1).
+    pub amplitude: Option<Spanned<f64>>,
+    /// Segments of a flat baffle (default 1).
+    pub segments: Option<Spanned<i64>>,
+    /// Gap between segments, fraction of L (default 0.1).
+    pub gap: Option<Spanned<f64>>,
+    /// Centre relative to the axis at t = 0, as fractions of D (default [0, 0]).
+    pub offset: Option<Spanned<[f64; 2]>>,
+    /// Orientation at t = 0 (degrees from the horizontal, default 0).
+    pub angle: Option<Spanned<f64>>,
+    /// Number of wall baffles (`wall`, 0-8).
+    pub count: Option<Spanned<i64>>,
+    /// Diameter of the baffle's wall particles (m; default the drum's).
+    pub sphere_diameter: Option<Spanned<f64>>,
+}
+
+/// `[[species]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSpecies {
+    /// Diameter (m).
+    pub diameter: Spanned<f64>,
+    /// Volume fraction of the fill.
+    pub volume_fraction: Spanned<f64>,
+}
+
+/// `[start]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStart {
+    /// `segregated` (the divider: species 0 left, species 1 right) or `mixed`.
+    pub state: Option<Spanned<String>>,
+}
+
+/// `[run]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRun {
+    /// Revolutions simulated.
+    pub revolutions: Spanned<f64>,
+    /// Samples per revolution (default 48).
+    pub samples_per_revolution: Option<Spanned<i64>>,
+    /// Time step (s); default a fraction of the Rayleigh time.
+    pub time_step: Option<Spanned<f64>>,
+    /// Fraction of the Rayleigh time (default 0.25).
+    pub rayleigh_fraction: Option<Spanned<f64>>,
+    /// Revolutions between checkpoints (default 1; 0 only at the end).
+    pub checkpoint_every: Option<Spanned<f64>>,
+}
+
+/// `[analysis]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawAnalysis {
+    /// Side of the square IS cells (m; default 5 large diameters).
+    pub cell_size: Option<Spanned<f64>>,
+    /// Least particles in a cell that counts (default 5).
+    pub min_particles: Option<Spanned<i64>>,
+    /// Cells of the velocity grid along each axis (default 32).
+    pub grid_cells: Option<Spanned<i64>>,
+    /// Phases of the vorticity table per revolution (default 12).
+    pub phases: Option<Spanned<i64>>,
+    /// Revolutions before the velocity table starts (default 1).
+    pub settle_revolutions: Option<Spanned<f64>>,
+    /// Revolutions averaged into the velocity table (default 1); the layer passes are
+    /// counted over the rest of the run.
+    pub table_revolutions: Option<Spanned<f64>>,
+    /// Vorticity cut-off of the layer (1/s, default 0.3).
+    pub cutoff: Option<Spanned<f64>>,
+    /// Bin width of the rotations-per-pass distribution (default 0.05).
+    pub bin_width: Option<Spanned<f64>>,
+    /// Fraction of the run at its end whose IS mean is the asymptotic IS (default 0.5).
+    pub asymptote_fraction: Option<Spanned<f64>>,
+    /// VTK frames every this many samples (default 0: none).
+    pub vtk_every: Option<Spanned<i64>>,
+    /// Static angle of repose of eq. 3.2 (degrees, default 25).
+    pub static_angle: Option<Spanned<f64>>,
+    /// Collisional viscosity of eq. 3.2 (default 1.5).
+    pub c_visc: Option<Spanned<f64>>,
+    /// Lumped segregation velocity xi of eqs. 3.1-3.5 (m/s, default 0.005).
+    pub xi: Option<Spanned<f64>>,
+}
+
+/// Axial boundary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Axial {
+    /// Flat end plates at z = 0 and z = depth.
+    Walled,
+    /// Periodic along the axis.
+    Periodic,
+}
+
+/// Baffle shapes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Shape {
+    /// No baffle.
+    None,
+    /// A straight baffle, possibly in segments.
+    Flat,
+    /// `y = A sin(2 pi x / L)`.
+    S,
+    /// `y = -A sin(2 pi x / L)`.
+    ReverseS,
+    /// `y = A cos(pi x / L)`.
+    C,
+    /// Two flat baffles of length L crossing at right angles.
+    X,
+    /// Radial baffles on the drum wall.
+    Wall,
+}
+
+/// A validated baffle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Baffle {
+    /// Shape.
+    pub shape: Shape,
+    /// Effective length L (m).
+    pub length: f64,
+    /// Amplitude A (m).
+    pub amplitude: f64,
+    /// Segments of a flat baffle.
+    pub segments: usize,
+    /// Gap between segments (m).
+    pub gap: f64,
+    /// Centre at t = 0 relative to the axis (m).
+    pub offset: [f64; 2],
+    /// Orientation at t = 0 (rad).
+    pub angle: f64,
+    /// Wall baffles.
+    pub count: usize,
+    /// Radius of its wall particles (m).
+    pub sphere_radius: f64,
+}
+
+/// One species.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Species {
+    /// Diameter (m).
+    pub diameter: f64,
+    /// Volume fraction of the fill.
+    pub volume_fraction: f64,
+}
+
+/// A validated drum case.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DrumCase {
+    /// Name.
+    pub name: String,
+    /// Seed.
+    pub seed: u64,
+    /// Replicas.
+    pub replicas: usize,
+    /// Radius R (m).
+    pub radius: f64,
+    /// Axial depth (m).
+    pub depth: f64,
+    /// Axial boundary.
+    pub axial: Axial,
+    /// Rotation rate (rad/s, counter-clockwise about +z).
+    pub omega: f64,
+    /// Fill fraction.
+    pub fill: f64,
+    /// Solid fraction of the settled bed.
+    pub packing: f64,
+    /// Radius of the drum's wall particles (m).
+    pub wall_radius: f64,
+    /// Gravity (m/s^2, along -y).
+    pub gravity: f64,
+    /// The baffle.
+    pub baffle: Baffle,
+    /// Species (1 or 2).
+    pub species: Vec<Species>,
+    /// Material.
+    pub material: dem::Material,
+    /// Start mixed (else segregated by the divider).
+    pub mixed: bool,
+    /// Revolutions.
+    pub revolutions: f64,
+    /// Samples per revolution.
+    pub samples_per_revolution: usize,
+    /// Time step (s), when given.
+    pub time_step: Option<f64>,
+    /// Rayleigh fraction.
+    pub rayleigh_fraction: f64,
+    /// Revolutions between checkpoints.
+    pub checkpoint_every: f64,
+    /// IS cell side (m).
+    pub cell_size: f64,
+    /// Least particles of a counted cell.
+    pub min_particles: usize,
+    /// Velocity grid cells per axis.
+    pub grid_cells: usize,
+    /// Phases of the table.
+    pub phases: usize,
+    /// Revolutions before the table.
+    pub settle_revolutions: f64,
+    /// Revolutions of the table.
+    pub table_revolutions: f64,
+    /// Vorticity cut-off (1/s).
+    pub cutoff: f64,
+    /// Distribution bin width (rotations per pass).
+    pub bin_width: f64,
+    /// Fraction of the run of the asymptotic IS.
+    pub asymptote_fraction: f64,
+    /// VTK cadence (samples; 0 none).
+    pub vtk_every: usize,
+    /// Static angle of repose (rad).
+    pub static_angle: f64,
+    /// Collisional viscosity.
+    pub c_visc: f64,
+    /// Lumped segregation velocity (m/s).
+    pub xi: f64,
+}
+
+impl DrumCase {
+    /// Rotation period (s).
+    pub fn period(&self) -> f64 {
+        2.0 * std::f64::consts::PI / self.omega
+    }
+
+    /// Froude number `omega^2 R / g`.
+    pub fn froude(&self) -> f64 {
+        self.omega * self.omega * self.radius / self.gravity
+    }
+
+    /// Largest particle diameter (m).
+    pub fn d_max(&self) -> f64 {
+        self.species.iter().map(|s| s.diameter).fold(0.0, f64::max)
+    }
+
+    /// Smallest particle diameter (m).
+    pub fn d_min(&self) -> f64 {
+        self.species
+            .iter()
+            .map(|s| s.diameter)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Number of particles of each species: `fill pi R^2 depth packing` of solid volume,
+    /// shared by volume fraction.
+    pub fn counts(&self) -> Vec<usize> {
+        let solid =
+            self.fill * std::f64::consts::PI * self.radius.powi(2) * self.depth * self.packing;
+        self.species
+            .iter()
+            .map(|s| {
+                let v = std::f64::consts::PI / 6.0 * s.diameter.powi(3);
+                (solid * s.volume_fraction / v).round().max(1.0) as usize
+            })
+            .collect()
+    }
+
+    /// Samples of the run.
+    pub fn samples(&self) -> u64 {
+        (self.revolutions * self.samples_per_revolution as f64).round() as u64
+    }
+
+    /// The time step the engine will use (s).
+    pub fn expected_dt(&self) -> f64 {
+        self.time_step.unwrap_or_else(|| {
+            dem::integrate::rayleigh_time(
+                &self.material,
+                0.5 * self.d_min().min(2.0 * self.wall_radius),
+            ) * self.rayleigh_fraction
+        })
+    }
+
+    /// Engine steps per sample.
+    pub fn steps_per_sample(&self, dt: f64) -> u64 {
+        ((self.period() / self.samples_per_revolution as f64) / dt)
+            .round()
+            .max(1.0) as u64
+    }
+}
+
+fn choice<'s>(
+    f: &Fields<'_>,
+    v: &'s Option<Spanned<String>>,
+    field: &str,
+    default: &'s str,
+    allowed: &[&str],
+) -> Result<&'s str, CaseError> {
+    match v {
+        None => Ok(default),
+        Some(s) if allowed.contains(&s.get_ref().as_str()) => Ok(s.get_ref().as_str()),
+        Some(s) => Err(f.err(
+            Some(s.span()),
+            field,
+            format!("\"{}\"", s.get_ref()),
+            &allowed
+                .iter()
+                .map(|a| format!("\"{a}\""))
+                .collect::<Vec<_>>()
+                .join(", "),
+        )),
+    }
+}
+
+/// Parses and validates a drum case file.
+pub fn parse(text: &str, path: &Path) -> Result<DrumCase, CaseError> {
+    let raw: RawDrum = parse_raw(text, path)?;
+    let f = Fields::new(text, path);
+    f.version(&raw.version)?;
+    f.system("system", &raw.system, "drum")?;
+    let name = f.name(&raw.name, "drum")?;
+    let seed = f.int(&raw.seed, "seed", 0, i64::MAX / 2)? as u64;
+    let replicas = match &raw.replicas {
+        None => 1,
+        Some(r) => f.int(r, "replicas", 1, 1000)? as usize,
+    };
+    let d = &raw.drum;
+    let diameter = f.range(
+        &d.diameter,
+        "drum.diameter",
+        End::Open(0.0),
+        End::Closed(10.0),
+        " m",
+    )?;
+    let radius = 0.5 * diameter;
+    let depth = f.range(
+        &d.depth,
+        "drum.depth",
+        End::Open(0.0),
+        End::Closed(10.0),
+        " m",
+    )?;
+    let axial = match choice(
+        &f,
+        &d.axial,
+        "drum.axial",
+        "walled",
+        &["walled", "periodic"],
+    )? {
+        "periodic" => Axial::Periodic,
+        _ => Axial::Walled,
+    };
+    let rpm = f.positive(&d.rpm, "drum.rpm", " revolutions per minute")?;
+    let omega = rpm * 2.0 * std::f64::consts::PI / 60.0;
+    let fill = f.range(
+        &d.fill,
+        "drum.fill",
+        End::Open(0.0),
+        End::Open(1.0),
+        " (fraction of the cross-section)",
+    )?;
+    let packing = f.opt(&d.packing, 0.6, |v| {
+        f.range(v, "drum.packing", End::Closed(0.1), End::Closed(0.74), "")
+    })?;
+    let gravity = f.opt(&d.gravity, 9.81, |v| {
+        f.range(
+            v,
+            "drum.gravity",
+            End::Open(0.0),
+            End::Closed(1000.0),
+            " m/s^2",
+        )
+    })?;
+    let froude = omega * omega * radius / gravity;
+    if froude > 1.0 {
+        return Err(f.err(
+            Some(d.rpm.span()),
+            "drum.rpm",
+            rpm,
+            &format!(
+                "a Froude number omega^2 R / g <= 1 (here {froude:.3}: the bed centrifuges, \
+                 no flowing layer); at most {:.4} rpm for this drum",
+                (gravity / radius).sqrt() * 60.0 / (2.0 * std::f64::consts::PI)
+            ),
+        ));
+    }
+    // Species.
+    if raw.species.is_empty() || raw.species.len() > 2 {
+        return Err(f.err(
+            None,
+            "species",
+            raw.species.len(),
+            "1 or 2 `[[species]]` tables",
+        ));
+    }
+    let mut species = Vec::new();
+    for (k, s) in raw.species.iter().enumerate() {
+        let dia = f.range(
+            &s.diameter,
+            &format!("species[{k}].diameter"),
+            End::Open(0.0),
+            End::Closed(0.25 * diameter),
+            " m (at most D/4)",
+        )?;
+        let vf = f.range(
+            &s.volume_fraction,
+            &format!("species[{k}].volume_fraction"),
+            End::Open(0.0),
+            End::Closed(1.0),
+            "",
+        )?;
+        species.push(Species {
+            diameter: dia,
+            volume_fraction: vf,
+        });
+    }
+    let vsum: f64 = species.iter().map(|s| s.volume_fraction).sum();
+    if (vsum - 1.0).abs() > 1e-9 {
+        let last = &raw.species[raw.species.len() - 1].volume_fraction;
+        return Err(f.err(
+            Some(last.span()),
+            "species[].volume_fraction",
+            vsum,
+            "fractions that sum to 1",
+        ));
+    }
+    let d_min = species
+        .iter()
+        .map(|s| s.diameter)
+        .fold(f64::INFINITY, f64::min);
+    let d_max = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+    if depth < d_max * 1.05 {
+        return Err(f.err(
+            Some(d.depth.span()),
+            "drum.depth",
+            depth,
+            &format!(">= 1.05 largest diameters ({} m)", 1.05 * d_max),
+        ));
+    }
+    if axial == Axial::Periodic && depth < 2.2 * (2.0 * 0.5 * d_max + 0.25 * d_min) + 1e-12 {
+        return Err(f.err(
+            Some(d.depth.span()),
+            "drum.depth",
+            depth,
+            &format!(
+                ">= {:.4e} m for a periodic axis (twice the engine's neighbour cut-off, 10 % margin)",
+                2.2 * (d_max + 0.25 * d_min)
+            ),
+        ));
+    }
+    let wall_radius = 0.5
+        * f.opt(&d.wall_sphere_diameter, d_min, |v| {
+            f.range(
+                v,
+                "drum.wall_sphere_diameter",
+                End::Closed(0.25 * d_min),
+                End::Closed(4.0 * d_max),
+                " m",
+            )
+        })?;
+    let m = *raw.material.get_ref();
+    if let Err(e) = m.validate(0) {
+        return Err(f.err(
+            Some(raw.material.span()),
+            "material",
+            "(table)",
+            &format!("a valid material: {e}"),
+        ));
+    }
+    // Baffle.
+    let b = &raw.baffle;
+    let shape = match choice(
+        &f,
+        &b.shape,
+        "baffle.shape",
+        "none",
+        &["none", "flat", "S", "reverse_S", "C", "X", "wall"],
+    )? {
+        "flat" => Shape::Flat,
+        "S" => Shape::S,
+        "reverse_S" => Shape::ReverseS,
+        "C" => Shape::C,
+        "X" => Shape::X,
+        "wall" => Shape::Wall,
+        _ => Shape::None,
+    };
+    let l_over_d = f.opt(
+        &b.length,
+        if shape == Shape::Wall { 0.25 } else { 0.5 },
+        |v| {
+            f.range(
+                v,
+                "baffle.length",
+                End::Open(0.0),
+                End::Closed(1.0),
+                " (L/D)",
+            )
+        },
+    )?;
+    let length = l_over_d * diameter;
+    let amplitude = length
+        * f.opt(&b.amplitude, 0.1, |v| {
+            f.range(
+                v,
+                "baffle.amplitude",
+                End::Closed(0.0),
+                End::Closed(0.5),
+                " (A/L)",
+            )
+        })?;
+    let segments = match &b.segments {
+        None => 1,
+        Some(s) => f.int(s, "baffle.segments", 1, 10)? as usize,
+    };
+    let gap = length
+        * f.opt(&b.gap, 0.1, |v| {
+            f.range(
+                v,
+                "baffle.gap",
+                End::Closed(0.0),
+                End::Closed(0.5),
+                " (fraction of L)",
+            )
+        })?;
+    let offset = match &b.offset {
+        None => [0.0; 2],
+        Some(o) => {
+            let [x, y] = *o.get_ref();
+            if !(x.is_finite() && y.is_finite() && x.abs() < 0.5 && y.abs() < 0.5) {
+                return Err(f.err(
+                    Some(o.span()),
+                    "baffle.offset",
+                    format!("[{x}, {y}]"),
+                    "fractions of D in (-0.5, 0.5)",
+                ));
+            }
+            [x * diameter, y * diameter]
+        }
+    };
+    let angle = f
+        .opt(&b.angle, 0.0, |v| {
+            f.range(
+                v,
+                "baffle.angle",
+                End::Closed(-360.0),
+                End::Closed(360.0),
+                " degrees",
+            )
+        })?
+        .to_radians();
+    let count = match (&b.count, shape) {
+        (Some(c), _) => f.int(c, "baffle.count", 0, 8)? as usize,
+        (None, Shape::Wall) => 1,
+        (None, _) => 0,
+    };
+    let sphere_radius = 0.5
+        * f.opt(&b.sphere_diameter, 2.0 * wall_radius, |v| {
+            f.range(
+                v,
+                "baffle.sphere_diameter",
+                End::Closed(0.25 * d_min),
+                End::Closed(4.0 * d_max),
+                " m",
+            )
+        })?;
+    let baffle = Baffle {
+        shape,
+        length,
+        amplitude,
+        segments,
+        gap,
+        offset,
+        angle,
+        count,
+        sphere_radius,
+    };
+    // The baffle must lie inside the drum.
+    if let Err(msg) = super::build::check_baffle(&baffle, radius, wall_radius) {
+        let span = b
+            .length
+            .as_ref()
+            .map(|s| s.span())
+            .or_else(|| b.offset.as_ref().map(|s| s.span()))
+            .or_else(|| b.shape.as_ref().map(|s| s.span()));
+        return Err(f.err(span, "baffle.length", l_over_d, &msg));
+    }
+    let mixed = match choice(
+        &f,
+        &raw.start.state,
+        "start.state",
+        "segregated",
+        &["segregated", "mixed"],
+    )? {
+        "mixed" => true,
+        _ => false,
+    };
+    let r = &raw.run;
+    let revolutions = f.range(
+        &r.revolutions,
+        "run.revolutions",
+        End::Open(0.0),
+        End::Closed(1e4),
+        "",
+    )?;
+    let samples_per_revolution = match &r.samples_per_revolution {
+        None => 48,
+        Some(s) => f.int(s, "run.samples_per_revolution", 4, 100_000)? as usize,
+    };
+    let time_step = match &r.time_step {
+        None => None,
+        Some(v) => Some(f.range(v, "run.time_step", End::Open(0.0), End::Closed(1e-2), " s")?),
+    };
+    let rayleigh_fraction = f.opt(&r.rayleigh_fraction, 0.25, |v| {
+        f.range(
+            v,
+            "run.rayleigh_fraction",
+            End::Open(0.0),
+            End::Closed(1.0),
+            "",
+        )
+    })?;
+    let checkpoint_every = f.opt(&r.checkpoint_every, 1.0, |v| {
+        f.range(
+            v,
+            "run.checkpoint_every",
+            End::Closed(0.0),
+            End::Closed(1e4),
+            " revolutions",
+        )
+    })?;
+    let a = &raw.analysis;
+    let cell_size = f.opt(&a.cell_size, 5.0 * d_max, |v| {
+        f.range(
+            v,
+            "analysis.cell_size",
+            End::Closed(d_max),
+            End::Closed(diameter),
+            " m",
+        )
+    })?;
+    let int_opt = |v: &Option<Spanned<i64>>, field: &str, def: i64, lo: i64, hi: i64| match v {
+        None => Ok(def as usize),
+        Some(s) => f.int(s, field, lo, hi).map(|x| x as usize),
+    };
+    let min_particles = int_opt(&a.min_particles, "analysis.min_particles", 5, 1, 10_000)?;
+    let grid_cells = int_opt(&a.grid_cells, "analysis.grid_cells", 32, 4, 1000)?;
+    let phases = int_opt(&a.phases, "analysis.phases", 12, 1, 1000)?;
+    let vtk_every = int_opt(&a.vtk_every, "analysis.vtk_every", 0, 0, 1_000_000)?;
+    let settle_revolutions = f.opt(&a.settle_revolutions, 1.0, |v| {
+        f.range(
+            v,
+            "analysis.settle_revolutions",
+            End::Closed(0.0),
+            End::Open(revolutions),
+            " revolutions",
+        )
+    })?;
+    let table_revolutions = f.opt(&a.table_revolutions, 1.0, |v| {
+        f.range(
+            v,
+            "analysis.table_revolutions",
+            End::Open(0.0),
+            End::Closed(1e4),
+            " revolutions",
+        )
+    })?;
+    if settle_revolutions + table_revolutions >= revolutions {
+        let at = a
+            .table_revolutions
+            .as_ref()
+            .map(|s| s.span())
+            .unwrap_or(r.revolutions.span());
+        return Err(f.err(
+            Some(at),
+            "analysis.table_revolutions",
+            table_revolutions,
+            &format!(
+                "settle_revolutions + table_revolutions < run.revolutions = {revolutions} \
+                 (the layer passes are counted over the rest)"
+            ),
+        ));
+    }
+    let cutoff = f.opt(&a.cutoff, 0.3, |v| {
+        f.range(
+            v,
+            "analysis.cutoff",
+            End::Closed(0.0),
+            End::Closed(1e4),
+            " 1/s",
+        )
+    })?;
+    let bin_width = f.opt(&a.bin_width, 0.05, |v| {
+        f.range(
+            v,
+            "analysis.bin_width",
+            End::Open(0.0),
+            End::Closed(10.0),
+            " rotations",
+        )
+    })?;
+    let asymptote_fraction = f.opt(&a.asymptote_fraction, 0.5, |v| {
+        f.range(
+            v,
+            "analysis.asymptote_fraction",
+            End::Open(0.0),
+            End::Closed(1.0),
+            "",
+        )
+    })?;
+    let static_angle = f
+        .opt(&a.static_angle, 25.0, |v| {
+            f.range(
+                v,
+                "analysis.static_angle",
+                End::Open(0.0),
+                End::Open(90.0),
+                " degrees",
+            )
+        })?
+        .to_radians();
+    let c_visc = f.opt(&a.c_visc, 1.5, |v| f.positive(v, "analysis.c_visc", ""))?;
+    let xi = f.opt(&a.xi, 0.005, |v| f.positive(v, "analysis.xi", " m/s"))?;
+    Ok(DrumCase {
+        name,
+        seed,
+        replicas,
+        radius,
+        depth,
+        axial,
+        omega,
+        fill,
+        packing,
+        wall_radius,
+        gravity,
+        baffle,
+        species,
+        material: m,
+        mixed,
+        revolutions,
+        samples_per_revolution,
+        time_step,
+        rayleigh_fraction,
+        checkpoint_every,
+        cell_size,
+        min_particles,
+        grid_cells,
+        phases,
+        settle_revolutions,
+        table_revolutions,
+        cutoff,
+        bin_width,
+        asymptote_fraction,
+        vtk_every,
+        static_angle,
+        c_visc,
+        xi,
+    })
+}
