@@ -151,6 +151,22 @@ impl framework::System for Drum {
         analyse::summary_text(s)
     }
 
+    fn sweep_analysis(
+        points: &[framework::SweepPoint<'_, Self>],
+        dir: &Path,
+        _progress: bool,
+    ) -> Result<Option<String>, DrumError> {
+        let rows: Vec<(String, &DrumSummary)> = points
+            .iter()
+            .map(|p| (format!("{}={}", p.key, p.label), p.summary))
+            .collect();
+        let (text, _) = analyse::sweep_table(&rows);
+        let path = dir.join("drum_sweep.txt");
+        crate::fsutil::write_atomic(&path, text.as_bytes())
+            .map_err(|source| DrumError::Write { path, source })?;
+        Ok(Some(text))
+    }
+
     fn layout_sample() -> DrumRecorder {
         DrumRecorder {
             series: vec![record::MixSample {
