@@ -56,7 +56,7 @@ pub struct Drum;
 impl framework::System for Drum {
     const NAME: &'static str = "drum";
     const CHECKPOINT_VERSION: u32 = 1;
-    const LAYOUT_FINGERPRINT: u64 = 0;
+    const LAYOUT_FINGERPRINT: u64 = 0xc6022bf0e91f2854;
     type Case = DrumCase;
     type Recorder = DrumRecorder;
     type Summary = DrumSummary;

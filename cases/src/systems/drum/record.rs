@@ -156,10 +156,17 @@ pub fn mixing(case: &DrumCase, s: &Snapshot) -> MixSample {
     }
     let mean = c.iter().sum::<f64>() / c.len() as f64;
     let is = intensity_of_segregation(&c, mean).unwrap_or(f64::NAN);
+    // Lacey's variance is about the bed's tracer fraction p (eq. 2.19), not the mean of the
+    // counted cells (which IS of section 3.3 uses; with the cells' mean a segregated bed of
+    // unequal sizes can give sigma^2 > p (1 - p) and a negative index).
     let p = s.species.iter().filter(|&&k| k == 0).count() as f64 / s.len().max(1) as f64;
-    let la = MixingReference::binary(p, np as f64 / c.len() as f64)
-        .map(|r| lacey(is * is, &r))
-        .unwrap_or(f64::NAN);
+    let la = match (
+        MixingReference::binary(p, np as f64 / c.len() as f64),
+        intensity_of_segregation(&c, p),
+    ) {
+        (Ok(r), Ok(sd)) => lacey(sd * sd, &r),
+        _ => f64::NAN,
+    };
     MixSample {
         t: s.time,
         is,
