@@ -643,16 +643,13 @@ pub fn parse(text: &str, path: &Path) -> Result<DrumCase, CaseError> {
             .or_else(|| b.shape.as_ref().map(|s| s.span()));
         return Err(f.err(span, "baffle.length", l_over_d, &msg));
     }
-    let mixed = match choice(
+    let mixed = choice(
         &f,
         &raw.start.state,
         "start.state",
         "segregated",
         &["segregated", "mixed"],
-    )? {
-        "mixed" => true,
-        _ => false,
-    };
+    )? == "mixed";
     let r = &raw.run;
     let revolutions = f.range(
         &r.revolutions,

@@ -294,7 +294,7 @@ impl DrumRecorder {
             flags = Some(inside);
         }
         self.series.push(m);
-        if case.vtk_every > 0 && index % case.vtk_every as u64 == 0 {
+        if case.vtk_every > 0 && index.is_multiple_of(case.vtk_every as u64) {
             self.write_vtk(&all, flags.as_deref(), dir)?;
         }
         Ok(())
