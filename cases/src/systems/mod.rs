@@ -3,12 +3,17 @@
 //! `system` key ([`SYSTEMS`], [`dispatch`]).
 
 pub mod chute;
+pub mod drum;
 
 /// The `system` values a case file may name, with one line on each.
 pub const SYSTEMS: &[(&str, &str)] = &[
     (
         "periodic_chute",
         "periodic chute, segregation of a bidisperse mixture (section 4.4.2.4)",
+    ),
+    (
+        "drum",
+        "rotating drum with baffles, layer passes and mixing against revolutions (chapter 3)",
     ),
     (
         "pegs",
@@ -23,6 +28,15 @@ pub mod pegs;
 pub mod ratchet;
 
 use crate::framework::System;
+
+/// The embedded case files, by the name `segflow run NAME` takes instead of a path.
+pub const EMBEDDED: &[(&str, &str)] = &[
+    ("periodic_chute", chute::PERIODIC_CHUTE_TOML),
+    ("demo", chute::DEMO_TOML),
+    ("pegs", pegs::PEGS_TOML),
+    ("drum", drum::DRUM_TOML),
+    ("ratchet", ratchet::RATCHET_TOML),
+];
 
 /// Something done with one system type, chosen at run time by its name ([`dispatch`]): the
 /// one place that maps `system` names to types, for `segflow run`, `segflow sweep` and
@@ -40,6 +54,7 @@ pub fn dispatch<V: Visit>(name: &str, v: V) -> Option<V::Output> {
         chute::PeriodicChute::NAME => v.visit::<chute::PeriodicChute>(),
         pegs::PegSeparator::NAME => v.visit::<pegs::PegSeparator>(),
         ratchet::Ratchet::NAME => v.visit::<ratchet::Ratchet>(),
+        drum::Drum::NAME => v.visit::<drum::Drum>(),
         _ => return None,
     })
 }
