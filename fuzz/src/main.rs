@@ -1,7 +1,7 @@
 //! `segflow-fuzz TARGET [--execs N] [--seconds S] [--seed K]`: structure-aware fuzzing of one
 //! parser or loader of segflow (or `all`, one after the other).
 //!
-//! Targets: `case` (chute case files), `dataset` (dataset.toml + profiles.csv), `dump`
+//! Targets: `case` (case files of every system, each input through every system's parser), `dataset` (dataset.toml + profiles.csv), `dump`
 //! (LAMMPS/LIGGGHTS dumps and their conversion to a dataset), `datafile` (LAMMPS data files),
 //! `checkpoint` (DEM checkpoints, checksum re-summed so the content is reached), `framework`
 //! (the case framework's checkpoints of both systems, from real stopped runs; checksum
@@ -61,7 +61,11 @@ fn scratch() -> PathBuf {
 fn case_target() -> Target {
     Target {
         name: "case",
-        seeds: vec![CASE_DEMO.into(), CASE_FULL.into(), CASE_PEGS.into()],
+        seeds: [CASE_DEMO, CASE_FULL, CASE_PEGS]
+            .into_iter()
+            .chain(cases::systems::EMBEDDED.iter().map(|(_, t)| *t))
+            .map(|t| t.as_bytes().to_vec())
+            .collect(),
         dictionary: vec![
             "version",
             "case",
@@ -123,34 +127,76 @@ fn case_target() -> Target {
             "trials",
             "walk_trials",
             "bin_width",
-        ],
+        ]
+        .into_iter()
+        .chain(case_words())
+        .collect(),
         binary: false,
         fixup: no_fixup,
         exec: Box::new(|input| {
-            // Both systems' parsers on every input: a chute file mutated towards the pegs keys
-            // and back reaches both.
+            // Every system's parser on every input: a file mutated towards another system's
+            // keys and back reaches them all.
             let path = Path::new("fuzz-case.toml");
             let t = text(input);
-            let chute = match cases::chute::parse_case(&t, path) {
-                Ok(c) => Outcome::Ok(format!("{} species", c.species.len())),
-                Err(e) => judge(chain(&e), "fuzz-case.toml", true),
-            };
-            if matches!(chute, Outcome::BadMessage(_)) {
-                return chute;
-            }
-            match cases::systems::pegs::parse_pegs(&t, path) {
-                Ok(r) => Outcome::Ok(format!("pegs {} trials", r.trials)),
-                Err(e) => match judge(chain(&e), "fuzz-case.toml", true) {
-                    Outcome::Err(m) => match chute {
-                        Outcome::Ok(c) => Outcome::Ok(c),
-                        Outcome::Err(c) => Outcome::Err(format!("{c} | pegs: {m}")),
-                        b => b,
+            let mut refused = Vec::new();
+            let mut accepted = Vec::new();
+            for (name, _) in cases::systems::SYSTEMS {
+                let r = cases::systems::dispatch(name, ParseVisit { text: &t, path })
+                    .expect("a listed system dispatches");
+                match r {
+                    Ok(()) => accepted.push(*name),
+                    Err(m) => match judge(m, "fuzz-case.toml", true) {
+                        Outcome::Err(m) => refused.push(format!("{name}: {m}")),
+                        bad => return bad,
                     },
-                    other => other,
-                },
+                }
+            }
+            if accepted.is_empty() {
+                Outcome::Err(refused.join(" | "))
+            } else {
+                Outcome::Ok(accepted.join(", "))
             }
         }),
     }
+}
+
+/// Parses a case text with one system's parser (`S::parse`), its error chain as the message.
+struct ParseVisit<'a> {
+    text: &'a str,
+    path: &'a Path,
+}
+
+impl cases::systems::Visit for ParseVisit<'_> {
+    type Output = Result<(), String>;
+    fn visit<S: cases::framework::System>(self) -> Result<(), String> {
+        S::parse(self.text, self.path)
+            .map(|_| ())
+            .map_err(|e| chain(&e))
+    }
+}
+
+/// The keys and table names of every embedded case file (the dictionary of `case`).
+fn case_words() -> Vec<&'static str> {
+    let mut words: Vec<&'static str> = Vec::new();
+    for (_, text) in cases::systems::EMBEDDED {
+        for line in text.lines() {
+            let l = line.trim();
+            let w = if l.starts_with('[') {
+                l.split(']').next().map(|h| h.trim_start_matches('['))
+            } else {
+                l.split('=')
+                    .next()
+                    .map(str::trim)
+                    .filter(|_| l.contains('='))
+            };
+            if let Some(w) = w.filter(|w| !w.is_empty() && !w.starts_with('#'))
+                && !words.contains(&w)
+            {
+                words.push(w);
+            }
+        }
+    }
+    words
 }
 
 fn dataset_target() -> Target {
