@@ -3,7 +3,8 @@
 //! Format (version 1, little endian): the 16-byte magic `SEGFLOW-DEM-CKP1`, a `u32` version,
 //! the payload (box, gravity, parameters, contact law, materials and pair table, motions,
 //! planes, clock, particles, neighbour list with histories, plane histories, energy
-//! accumulators) and an FNV-1a 64-bit checksum of the payload. Files are written to a
+//! accumulators; after a removal of particles, the tail of the stable-id table) and an
+//! FNV-1a 64-bit checksum of the payload. Files are written to a
 //! temporary file in the same directory, synced and renamed over the target, so an
 //! interrupted write never leaves a damaged checkpoint. A run resumed from a checkpoint is
 //! bitwise identical to an uninterrupted one (the derived state, cell grids and the parallel
@@ -338,6 +339,12 @@ impl System {
         self.plane_spring.iter().for_each(|v| w.v3(v));
         w.len(self.plane_plastic.len());
         self.plane_plastic.iter().for_each(|m| w.plastic(m));
+        // ids of removed particles: the id table is longer than the particle list; its
+        // tail follows (absent when nothing was removed, so such files are unchanged)
+        if self.index_of_id.len() > p.len() {
+            w.len(self.index_of_id.len() - p.len());
+            self.index_of_id[p.len()..].iter().for_each(|v| w.u32(*v));
+        }
         let payload = w.0;
         let mut out = Vec::with_capacity(payload.len() + 32);
         out.extend_from_slice(MAGIC);
@@ -551,6 +558,10 @@ impl System {
         let plane_spring = r.vec("plane springs", 24, |r| r.v3())?;
         let plane_plastic = r.vec("plane plastic memory", 32, |r| r.plastic())?;
         if r.pos != payload.len() {
+            let tail = r.vec("removed-id table", 4, |r| r.u32())?;
+            index_of_id.extend(tail);
+        }
+        if r.pos != payload.len() {
             return Err(bad("trailing data"));
         }
         if list.row_start.len() != n + 1 || plane_spring.len() != n * planes.len() {
@@ -682,12 +693,27 @@ fn check_restored(s: &Restored<'_>, path: &Path) -> Result<()> {
                 s.n_motions
             )));
         }
-        if s.index_of_id[k] as usize >= n {
+        let id = p.id[k] as usize;
+        if s.index_of_id.get(id).is_none_or(|&e| e as usize != k) {
             return Err(bad(format!(
-                "particle {k}: index {} of {n} particles",
-                s.index_of_id[k]
+                "particle {k}: stable id {id} is not mapped to it ({} ids)",
+                s.index_of_id.len()
             )));
         }
+    }
+    let live = s
+        .index_of_id
+        .iter()
+        .filter(|&&e| e != crate::system::REMOVED_ID)
+        .count();
+    if live != n
+        || s.index_of_id
+            .iter()
+            .any(|&e| e != crate::system::REMOVED_ID && e as usize >= n)
+    {
+        return Err(bad(format!(
+            "id table maps {live} ids for {n} particles (or an index out of range)"
+        )));
     }
     let l = s.list;
     for q in 0..l.len() {

@@ -72,7 +72,8 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
         e
     }
 
-    /// A copy of the state for output and coarse-graining, in stable-id order.
+    /// A copy of the state for output and coarse-graining, in stable-id order (removed
+    /// particles left out).
     pub fn snapshot(&self) -> crate::fields::Snapshot {
         let n = self.p.len();
         let mut s = crate::fields::Snapshot {
@@ -88,8 +89,11 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             box_hi: self.sbox.hi.into(),
             periodic: self.sbox.periodic,
         };
-        for id in 0..n {
-            let k = self.index_of_id[id] as usize;
+        for (id, &k) in self.index_of_id.iter().enumerate() {
+            if k == super::remove::REMOVED {
+                continue;
+            }
+            let k = k as usize;
             let (y, _) = self.sbox.wrap(self.p.position[k]);
             s.id.push(id as u64);
             s.position.push(y.into());

@@ -6,6 +6,7 @@
 //! | `builder.rs` | [`SystemBuilder`], [`Parameters`]: validation and the initial state |
 //! | `mod.rs` | [`System`]: the state, accessors, the step loop (`run`, `step`, guards) |
 //! | `neighbours.rs` | wrapping, spatial reordering, neighbour-list rebuild |
+//! | `remove.rs` | taking particles out of a running system ([`System::remove_particles`]) |
 //! | `segment.rs` | a segment of steps between two list builds on the thread team (drift, passes A and B, barriers) |
 //! | `forces.rs` | the force passes: the pair context, the contact kernel, planes, gravity, kick |
 //! | `energy.rs` | energy bookkeeping and snapshots |
@@ -33,9 +34,11 @@ mod builder;
 mod energy;
 mod forces;
 mod neighbours;
+mod remove;
 mod segment;
 
 pub use builder::{DEFAULT_PARALLEL_GRAIN, Parameters, SystemBuilder, WallMass};
+pub(crate) use remove::REMOVED as REMOVED_ID;
 
 use crate::boundary::SimBox;
 use crate::contact::{
@@ -117,8 +120,13 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
     }
 
     /// Current internal index of the particle with stable id `id`.
+    ///
+    /// Panics when `id` was never issued or its particle was removed
+    /// ([`System::remove_particles`]; [`System::contains`] tells).
     pub fn index_of(&self, id: u64) -> usize {
-        self.index_of_id[id as usize] as usize
+        let k = self.index_of_id[id as usize];
+        assert!(k != remove::REMOVED, "particle {id} was removed");
+        k as usize
     }
 
     /// Sets the velocity and angular velocity of free particle `id`.
