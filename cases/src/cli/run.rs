@@ -6,7 +6,7 @@
 use super::output::print_json;
 use crate::framework::casefile::{Fields, read_header};
 use crate::framework::{self, Mode, RunError, System};
-use crate::systems::{SYSTEMS, chute, pegs};
+use crate::systems::{SYSTEMS, chute, finite_chute, pegs};
 use anyhow::Context;
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -56,9 +56,10 @@ pub fn read_case(case: &Path) -> anyhow::Result<(String, PathBuf)> {
         Some("periodic_chute") => chute::PERIODIC_CHUTE_TOML,
         Some("demo") => chute::DEMO_TOML,
         Some("pegs") => pegs::PEGS_TOML,
+        Some("finite_chute") => finite_chute::FINITE_CHUTE_TOML,
         _ => {
             return Err(super::UsageError(format!(
-                "case file {} does not exist (embedded cases: periodic_chute, demo, pegs)",
+                "case file {} does not exist (embedded cases: periodic_chute, demo, pegs, finite_chute)",
                 case.display()
             ))
             .into());
@@ -92,6 +93,9 @@ pub fn execute(
             run_system::<chute::PeriodicChute>(text, origin, out, mode, show)
         }
         pegs::PegSeparator::NAME => run_system::<pegs::PegSeparator>(text, origin, out, mode, show),
+        finite_chute::NAME => {
+            run_system::<finite_chute::FiniteChute>(text, origin, out, mode, show)
+        }
         other => {
             let names: Vec<String> = SYSTEMS.iter().map(|(n, _)| format!("\"{n}\"")).collect();
             let f = Fields::new(text, origin);

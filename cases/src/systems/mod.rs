@@ -3,12 +3,17 @@
 //! `system` key ([`SYSTEMS`]).
 
 pub mod chute;
+pub mod finite_chute;
 
 /// The `system` values a case file may name, with one line on each.
 pub const SYSTEMS: &[(&str, &str)] = &[
     (
         "periodic_chute",
         "periodic chute, segregation of a bidisperse mixture (section 4.4.2.4)",
+    ),
+    (
+        "finite_chute",
+        "finite chute with hopper, gate and bins, deposit and critical chute length (sections 4.3-4.4)",
     ),
     (
         "pegs",

@@ -1,0 +1,566 @@
+//! The analysis of the finite chute's realisations: the deposit (mass fraction per bin and
+//! species, peak bin and height), the mass balance, the velocity and shear-rate profile in
+//! the mid-chute slice, the horizontal separation X_c (Fig. 41), K-S statistics between
+//! distributions, and the closed form of eq. 4.9 with the shear rate and U_avg measured in
+//! the same run. Rules (documented in docs/validation.md, "Finite chute"):
+//!
+//! - mass fraction of species s in bin b: the mass of s settled in b over the mass of s
+//!   settled in all bins, in % (each species' distribution sums to 100 %, as in Figs. 36-39);
+//! - the profile averages the slice samples that hold at least half the largest slice count
+//!   (the developed layer, Fig. 38); the layer height H is where the cumulated count reaches
+//!   95 %; the shear rate is the count-weighted least-squares slope of u(n) over
+//!   `0.2 H <= n <= 0.8 H` (the linear part); U_avg is the mean along-slope velocity of the
+//!   spheres in those samples;
+//! - `X_c = (X_c,big - X_c,small) / (0.5 L_plug)` against `(t - t_entry) / (t_exit - t_entry)`
+//!   with t_entry, t_exit the first and last sample with a sphere on the chute.
+
+use super::case::FiniteChuteCase;
+use super::record::{PROFILE_BIN, Recorder};
+use fitting::stats::{KsMethod, ks_two_sample};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Source's Table 7 parameters of eq. 4.9 (the theory's fit, not measured here).
+pub const TABLE7_BETA: f64 = 2.0;
+/// Table 7's `alpha`.
+pub const TABLE7_ALPHA: f64 = 2.1;
+/// The source's DEM critical length (Fig. 40) [m].
+pub const SOURCE_L_CRIT_DEM: f64 = 5.4;
+/// The source's eq. 4.9 critical length (Table 7) [m].
+pub const SOURCE_L_CRIT_THEORY: f64 = 4.0;
+
+/// Why the analysis failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AnalysisError {
+    /// Writing a result failed.
+    #[error("writing {path}: {source}")]
+    Write {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The measured distribution could not be read.
+    #[error("{path}:{line}: {reason}")]
+    Measured {
+        /// The file.
+        path: std::path::PathBuf,
+        /// 1-based line (0: the whole file).
+        line: usize,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
+}
+
+/// The deposit of one species.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpeciesDeposit {
+    /// Species name.
+    pub name: String,
+    /// Mass fraction per bin (bin 1 first), mean over replicas [%].
+    pub fraction: Vec<f64>,
+    /// Its standard deviation over replicas (0 with one replica) [%].
+    pub fraction_std: Vec<f64>,
+    /// Peak bin (1-based, the source's numbering) of the mean distribution.
+    pub peak_bin: usize,
+    /// Peak height of each replica's distribution [%].
+    pub peak_heights: Vec<f64>,
+    /// Mean peak height over replicas [%].
+    pub peak_height: f64,
+    /// Standard deviation of the peak height over replicas [%] (0 with one replica).
+    pub peak_height_std: f64,
+    /// Spheres counted in bins (all replicas).
+    pub in_bins: u64,
+    /// Spheres settled outside the tray (all replicas).
+    pub off_tray: u64,
+    /// Spheres left at the end: hopper, chute, elsewhere (all replicas).
+    pub left: [u64; 3],
+    /// Spheres charged (all replicas).
+    pub charged: u64,
+}
+
+/// A two-sample K-S comparison.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KsResult {
+    /// What was compared.
+    pub what: String,
+    /// The statistic `k` (`D`).
+    pub k: f64,
+    /// The p value.
+    pub p: f64,
+}
+
+/// The velocity profile across the flowing layer at mid-chute.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Profile {
+    /// Slice samples averaged.
+    pub samples: usize,
+    /// Layer height H (95 % of the spheres below) [m].
+    pub layer_height: f64,
+    /// Shear rate, slope of u over 0.2 H..0.8 H [1/s].
+    pub shear_rate: f64,
+    /// Mean along-slope velocity in the slice [m/s].
+    pub u_avg: f64,
+}
+
+/// The finite chute's result (`summary.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Case name.
+    pub name: String,
+    /// Chute length [m].
+    pub length: f64,
+    /// Chute angle [degrees].
+    pub angle: f64,
+    /// Replicas.
+    pub replicas: usize,
+    /// Per species.
+    pub species: Vec<SpeciesDeposit>,
+    /// Index of the smallest species.
+    pub small: usize,
+    /// Every charged sphere is counted in a bin, off the tray, or reported as left.
+    pub mass_balance_ok: bool,
+    /// The mid-chute profile (`None` when no developed layer crossed the slice).
+    pub profile: Option<Profile>,
+    /// Largest |X_c| (Fig. 41) over the run, mean over replicas.
+    pub xc_max: Option<f64>,
+    /// K-S comparisons.
+    pub ks: Vec<KsResult>,
+    /// Eq. 4.9, `L_crit = U_avg t_S`, with Table 7's beta and alpha and the measured shear
+    /// rate and U_avg [m].
+    pub l_crit_eq49: Option<f64>,
+    /// The segregation time of eq. 4.8 with the measured shear rate [s].
+    pub t_s: Option<f64>,
+    /// Small-species volume fraction `c` and `dbar` used in eq. 4.9.
+    pub c_dbar: (f64, f64),
+    /// Simulated time of the realisations' ends [s].
+    pub end_times: Vec<f64>,
+    /// Engine steps of all realisations.
+    pub steps: u64,
+}
+
+fn write(path: &Path, text: &str) -> Result<(), AnalysisError> {
+    crate::fsutil::write_atomic(path, text.as_bytes()).map_err(|source| AnalysisError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Mass fraction per bin of species `s` of one recorder [%] (all zero when none settled).
+pub fn fractions(case: &FiniteChuteCase, rec: &Recorder, s: usize) -> Vec<f64> {
+    let m = case.sphere_mass(s);
+    let total: f64 = rec.counts.iter().map(|b| b[s] as f64 * m).sum();
+    rec.counts
+        .iter()
+        .map(|b| {
+            if total > 0.0 {
+                100.0 * b[s] as f64 * m / total
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    if v.len() < 2 {
+        return (m, 0.0);
+    }
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, var.sqrt())
+}
+
+/// Bin centres (bin 1 first) [m].
+pub fn bin_centres(case: &FiniteChuteCase) -> Vec<f64> {
+    let wb = case.tray_width / case.bins as f64;
+    (0..case.bins)
+        .map(|b| case.tray_start + (case.bins - 1 - b) as f64 * wb + 0.5 * wb)
+        .collect()
+}
+
+/// The mid-chute profile from all replicas' slices: rows `(n, spheres per sample, u)` and the
+/// summary numbers.
+pub fn profile(recs: &[Recorder]) -> Option<(Vec<(f64, f64, f64)>, Profile)> {
+    let slices: Vec<_> = recs.iter().flat_map(|r| r.slices.iter()).collect();
+    let total = |s: &&super::record::SliceSample| s.n.iter().map(|&n| n as u64).sum::<u64>();
+    let max = slices.iter().map(total).max()?;
+    let used: Vec<_> = slices.iter().filter(|s| 2 * total(s) >= max).collect();
+    let nb = used.first()?.n.len();
+    let mut n = vec![0.0; nb];
+    let mut u = vec![0.0; nb];
+    for s in &used {
+        for b in 0..nb {
+            n[b] += s.n[b] as f64;
+            u[b] += s.u[b];
+        }
+    }
+    let all: f64 = n.iter().sum();
+    if all < 3.0 {
+        return None;
+    }
+    let centre = |b: usize| (b as f64 + 0.5) * PROFILE_BIN;
+    let mut cum = 0.0;
+    let mut h = centre(nb - 1);
+    for b in 0..nb {
+        cum += n[b];
+        if cum >= 0.95 * all {
+            h = (b as f64 + 1.0) * PROFILE_BIN;
+            break;
+        }
+    }
+    // weighted least squares of u over 0.2 H..0.8 H
+    let (mut sw, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for b in 0..nb {
+        let x = centre(b);
+        if n[b] > 0.0 && x >= 0.2 * h && x <= 0.8 * h {
+            let w = n[b];
+            let y = u[b] / n[b];
+            sw += w;
+            sx += w * x;
+            sy += w * y;
+            sxx += w * x * x;
+            sxy += w * x * y;
+        }
+    }
+    let den = sw * sxx - sx * sx;
+    let shear = if sw > 0.0 && den > 0.0 {
+        (sw * sxy - sx * sy) / den
+    } else {
+        f64::NAN
+    };
+    let rows = (0..nb)
+        .filter(|&b| n[b] > 0.0)
+        .map(|b| (centre(b), n[b] / used.len() as f64, u[b] / n[b]))
+        .collect();
+    Some((
+        rows,
+        Profile {
+            samples: used.len(),
+            layer_height: h,
+            shear_rate: shear,
+            u_avg: u.iter().sum::<f64>() / all,
+        },
+    ))
+}
+
+/// `(t_bar, X_c)` of one recorder (Fig. 41).
+pub fn xc_series(rec: &Recorder) -> Vec<(f64, f64)> {
+    let Some([t0, t1]) = rec.on_chute else {
+        return Vec::new();
+    };
+    let span = (t1 - t0).max(f64::MIN_POSITIVE);
+    rec.centroids
+        .iter()
+        .filter(|c| c[3] > 0.0)
+        .map(|c| ((c[0] - t0) / span, (c[1] - c[2]) / (0.5 * c[3])))
+        .collect()
+}
+
+/// Samples at the bin centres with the given counts (a binned distribution as a sample).
+fn binned_sample(centres: &[f64], counts: &[u64]) -> Vec<f64> {
+    centres
+        .iter()
+        .zip(counts)
+        .flat_map(|(&x, &c)| std::iter::repeat_n(x, c as usize))
+        .collect()
+}
+
+/// Reads a measured distribution: CSV with a header `bin,NAME,...` (species names of the
+/// case), one row per bin (1-based, the source's numbering), mass fractions in %.
+pub fn read_measured(
+    case: &FiniteChuteCase,
+    path: &Path,
+) -> Result<Vec<(usize, Vec<f64>)>, AnalysisError> {
+    let bad = |line: usize, reason: String| AnalysisError::Measured {
+        path: path.to_path_buf(),
+        line,
+        reason,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(0, e.to_string()))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let (hl, header) = lines.next().ok_or_else(|| bad(0, "empty file".into()))?;
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    if cols.first() != Some(&"bin") || cols.len() < 2 {
+        return Err(bad(
+            hl + 1,
+            "header must be `bin,SPECIES,...` (species names of the case)".into(),
+        ));
+    }
+    let mut which = Vec::new();
+    for c in &cols[1..] {
+        let s = case
+            .species
+            .iter()
+            .position(|s| &s.name == c)
+            .ok_or_else(|| bad(hl + 1, format!("column `{c}` is no species of the case")))?;
+        which.push(s);
+    }
+    let mut fr = vec![vec![0.0; case.bins]; which.len()];
+    for (l, row) in lines {
+        let v: Vec<&str> = row.split(',').map(str::trim).collect();
+        if v.len() != cols.len() {
+            return Err(bad(l + 1, format!("{} values, the header has {}", v.len(), cols.len())));
+        }
+        let b: usize = v[0]
+            .parse()
+            .ok()
+            .filter(|b| (1..=case.bins).contains(b))
+            .ok_or_else(|| bad(l + 1, format!("bin `{}` (allowed: 1..{})", v[0], case.bins)))?;
+        for (k, x) in v[1..].iter().enumerate() {
+            let f: f64 = x
+                .parse()
+                .ok()
+                .filter(|f: &f64| f.is_finite() && *f >= 0.0)
+                .ok_or_else(|| bad(l + 1, format!("mass fraction `{x}` (allowed: >= 0 %)")))?;
+            fr[k][b - 1] = f;
+        }
+    }
+    Ok(which.into_iter().zip(fr).collect())
+}
+
+/// The K-S comparisons: largest vs smallest species (landing x), replica 1 vs 2 per species,
+/// and each measured species against the DEM (binned, see docs/validation.md).
+pub fn ks_tests(
+    case: &FiniteChuteCase,
+    recs: &[Recorder],
+    measured: Option<&[(usize, Vec<f64>)]>,
+) -> Vec<KsResult> {
+    let mut out = Vec::new();
+    let (big, small) = case.large_small();
+    let pool = |s: usize| -> Vec<f64> {
+        recs.iter().flat_map(|r| r.landed_x[s].iter().copied()).collect()
+    };
+    let mut push = |what: String, a: &[f64], b: &[f64]| {
+        if let Ok(t) = ks_two_sample(a, b, KsMethod::Asymptotic) {
+            out.push(KsResult {
+                what,
+                k: t.statistic,
+                p: t.p_value,
+            });
+        }
+    };
+    if big != small {
+        push(
+            format!(
+                "DEM {} vs DEM {} (landing x)",
+                case.species[big].name, case.species[small].name
+            ),
+            &pool(big),
+            &pool(small),
+        );
+    }
+    if recs.len() >= 2 {
+        for (s, sp) in case.species.iter().enumerate() {
+            push(
+                format!("DEM replica 1 vs replica 2, {} (landing x)", sp.name),
+                &recs[0].landed_x[s],
+                &recs[1].landed_x[s],
+            );
+        }
+    }
+    if let Some(meas) = measured {
+        let centres = bin_centres(case);
+        for (s, fr) in meas {
+            let dem: Vec<u64> = (0..case.bins)
+                .map(|b| recs.iter().map(|r| r.counts[b][*s]).sum())
+                .collect();
+            let n: u64 = dem.iter().sum();
+            let sum: f64 = fr.iter().sum();
+            if n == 0 || sum <= 0.0 {
+                continue;
+            }
+            let m: Vec<u64> = fr
+                .iter()
+                .map(|f| (f / sum * n as f64).round() as u64)
+                .collect();
+            push(
+                format!("DEM vs measured, {} (binned)", case.species[*s].name),
+                &binned_sample(&centres, &dem),
+                &binned_sample(&centres, &m),
+            );
+        }
+    }
+    out
+}
+
+/// The analysis of all realisations; writes `mass_fractions.csv`, `profile.csv` and
+/// `xc.csv` into `dir`.
+pub fn analyse(
+    case: &FiniteChuteCase,
+    recs: &[Recorder],
+    dir: &Path,
+) -> Result<Summary, AnalysisError> {
+    let ns = case.species.len();
+    let centres = bin_centres(case);
+    let mut species = Vec::new();
+    let mut balance = true;
+    for s in 0..ns {
+        let per: Vec<Vec<f64>> = recs.iter().map(|r| fractions(case, r, s)).collect();
+        let mut fraction = vec![0.0; case.bins];
+        let mut fraction_std = vec![0.0; case.bins];
+        for b in 0..case.bins {
+            let v: Vec<f64> = per.iter().map(|f| f[b]).collect();
+            (fraction[b], fraction_std[b]) = mean_std(&v);
+        }
+        let peak_heights: Vec<f64> = per
+            .iter()
+            .map(|f| f.iter().copied().fold(0.0, f64::max))
+            .collect();
+        let (peak_height, peak_height_std) = mean_std(&peak_heights);
+        let peak_bin = (0..case.bins)
+            .max_by(|&a, &b| fraction[a].total_cmp(&fraction[b]).then(b.cmp(&a)))
+            .map_or(1, |b| b + 1);
+        let in_bins: u64 = recs.iter().map(|r| r.counts.iter().map(|b| b[s]).sum::<u64>()).sum();
+        let off_tray: u64 = recs.iter().map(|r| r.off_tray[s]).sum();
+        let mut left = [0; 3];
+        for r in recs {
+            for k in 0..3 {
+                left[k] += r.left[s][k];
+            }
+        }
+        let charged = (case.species[s].count * recs.len()) as u64;
+        balance &= in_bins + off_tray + left.iter().sum::<u64>() == charged;
+        species.push(SpeciesDeposit {
+            name: case.species[s].name.clone(),
+            fraction,
+            fraction_std,
+            peak_bin,
+            peak_heights,
+            peak_height,
+            peak_height_std,
+            in_bins,
+            off_tray,
+            left,
+            charged,
+        });
+    }
+    let mut csv = String::from("# mass fraction of each species per bin [%] (bin 1: wall side); x_centre [m]\nbin,x_centre_m");
+    for sp in &species {
+        let _ = write!(csv, ",{0}_percent,{0}_std_percent", sp.name);
+    }
+    csv.push('\n');
+    for b in 0..case.bins {
+        let _ = write!(csv, "{},{:.6}", b + 1, centres[b]);
+        for sp in &species {
+            let _ = write!(csv, ",{:.6},{:.6}", sp.fraction[b], sp.fraction_std[b]);
+        }
+        csv.push('\n');
+    }
+    write(&dir.join("mass_fractions.csv"), &csv)?;
+    let prof = profile(recs);
+    if let Some((rows, _)) = &prof {
+        let mut t = String::from("# mid-chute slice: height above the chute n [m], spheres per sample, mean along-slope velocity u [m/s]\nn_m,spheres,u_m_per_s\n");
+        for (n, c, u) in rows {
+            let _ = writeln!(t, "{n:.6},{c:.4},{u:.6}");
+        }
+        write(&dir.join("profile.csv"), &t)?;
+    }
+    let mut xc = String::from("# replica, normalised time t_bar, X_c = (X_big - X_small) / (0.5 L_plug)\nreplica,t_bar,x_c\n");
+    let mut xc_max = Vec::new();
+    for (k, r) in recs.iter().enumerate() {
+        let series = xc_series(r);
+        for (t, x) in &series {
+            let _ = writeln!(xc, "{k},{t:.6},{x:.6}");
+        }
+        if let Some(m) = series.iter().map(|p| p.1.abs()).reduce(f64::max) {
+            xc_max.push(m);
+        }
+    }
+    write(&dir.join("xc.csv"), &xc)?;
+    let measured = match &case.measured {
+        Some(p) => Some(read_measured(case, p)?),
+        None => None,
+    };
+    let ks = ks_tests(case, recs, measured.as_deref());
+    let (big, small) = case.large_small();
+    let v = |s: usize| case.species[s].count as f64 * case.species[s].diameter.powi(3);
+    let c = v(small) / (0..ns).map(v).sum::<f64>();
+    let dbar = case.species[small].diameter / case.species[big].diameter;
+    let profile = prof.map(|p| p.1);
+    let theory = profile.as_ref().and_then(|p| {
+        let th = continuum::theory::ChuteTheory {
+            beta: TABLE7_BETA,
+            alpha: TABLE7_ALPHA,
+            c,
+            dbar,
+            gamma_dot: p.shear_rate,
+        };
+        Some((th.segregation_time().ok()?, th.critical_length_from_velocity(p.u_avg).ok()?))
+    });
+    Ok(Summary {
+        name: case.name.clone(),
+        length: case.length,
+        angle: case.angle_deg,
+        replicas: recs.len(),
+        species,
+        small,
+        mass_balance_ok: balance,
+        profile,
+        xc_max: (!xc_max.is_empty()).then(|| mean_std(&xc_max).0),
+        ks,
+        l_crit_eq49: theory.map(|t| t.1),
+        t_s: theory.map(|t| t.0),
+        c_dbar: (c, dbar),
+        end_times: recs.iter().filter_map(|r| r.last_t).collect(),
+        steps: recs.iter().map(|r| r.steps).sum(),
+    })
+}
+
+/// The summary in words.
+pub fn summary_text(s: &Summary) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "finite chute {}: L = {} m at {} deg, {} replica(s)",
+        s.name, s.length, s.angle, s.replicas
+    );
+    for sp in &s.species {
+        let _ = writeln!(
+            t,
+            "  {:>6}: peak bin {:2}, peak height {:6.2} +- {:5.2} %; {} in bins, {} off the tray, left {} hopper / {} chute / {} elsewhere (of {})",
+            sp.name,
+            sp.peak_bin,
+            sp.peak_height,
+            sp.peak_height_std,
+            sp.in_bins,
+            sp.off_tray,
+            sp.left[0],
+            sp.left[1],
+            sp.left[2],
+            sp.charged
+        );
+    }
+    let _ = writeln!(
+        t,
+        "  mass balance: {}",
+        if s.mass_balance_ok { "every sphere accounted for" } else { "MISMATCH" }
+    );
+    if let Some(p) = &s.profile {
+        let _ = writeln!(
+            t,
+            "  mid-chute: layer H = {:.4} m, shear rate {:.2} 1/s, U_avg {:.3} m/s ({} samples)",
+            p.layer_height, p.shear_rate, p.u_avg, p.samples
+        );
+    }
+    if let Some(x) = s.xc_max {
+        let _ = writeln!(t, "  largest |X_c| on the chute: {x:.3}");
+    }
+    if let (Some(l), Some(ts)) = (s.l_crit_eq49, s.t_s) {
+        let _ = writeln!(
+            t,
+            "  eq. 4.9 (Table 7 beta, alpha; c = {:.4}, dbar = {:.4}; measured shear, U_avg): t_S = {ts:.3} s, L_crit = {l:.3} m (source: {SOURCE_L_CRIT_THEORY} m)",
+            s.c_dbar.0, s.c_dbar.1
+        );
+    }
+    for k in &s.ks {
+        let _ = writeln!(t, "  K-S {}: k = {:.3}, p = {:.3}", k.what, k.k, k.p);
+    }
+    t
+}

@@ -1,0 +1,156 @@
+//! The chute-length sweep: peak height per species against L and the DEM critical length.
+//!
+//! Rule (reproducible, docs/validation.md "Finite chute"): for the smallest species, whose
+//! distribution widens with L (Fig. 39), take the peak height P(L) at each length; the plateau
+//! is P at the longest length, the drop `P(L_min) - P(L_max)`; L_crit is the first length at
+//! which `P(L) - P(L_max)` has fallen to 10 % of the drop, linearly interpolated between the
+//! two lengths that bracket it. The rule is applied to each replica's peak heights (replica
+//! k of every length) and to their mean; the uncertainty is the replicas' standard deviation.
+
+use super::analyse::{SOURCE_L_CRIT_DEM, SOURCE_L_CRIT_THEORY, Summary};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+
+/// The fraction of the drop left at L_crit.
+pub const PLATEAU_FRACTION: f64 = 0.1;
+
+/// The sweep's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepResult {
+    /// Chute lengths [m], ascending.
+    pub lengths: Vec<f64>,
+    /// Species names.
+    pub species: Vec<String>,
+    /// Mean peak height `[length][species]` [%].
+    pub peak_height: Vec<Vec<f64>>,
+    /// Its replica standard deviation `[length][species]` [%].
+    pub peak_height_std: Vec<Vec<f64>>,
+    /// The species the rule reads (the smallest).
+    pub rule_species: String,
+    /// L_crit of the mean peak heights [m] (`None`: no drop, or it never levels).
+    pub l_crit: Option<f64>,
+    /// L_crit of each replica [m].
+    pub l_crit_replicas: Vec<Option<f64>>,
+    /// Standard deviation of the replicas' L_crit [m] (`None` with fewer than two).
+    pub l_crit_std: Option<f64>,
+    /// Eq. 4.9 with the shear rate and U_avg measured in the DEM, per length [m].
+    pub l_crit_eq49: Vec<Option<f64>>,
+}
+
+/// L_crit of one peak-height curve `P(L)` (lengths ascending); see the module doc.
+pub fn l_crit_rule(lengths: &[f64], p: &[f64]) -> Option<f64> {
+    let n = lengths.len();
+    if n < 3 || p.len() != n {
+        return None;
+    }
+    let plateau = p[n - 1];
+    let drop = p[0] - plateau;
+    if !(drop > 0.0) {
+        return None;
+    }
+    let target = PLATEAU_FRACTION * drop;
+    for k in 1..n {
+        let e = p[k] - plateau;
+        if e <= target {
+            let e0 = p[k - 1] - plateau;
+            let f = if e0 > e { (e0 - target) / (e0 - e) } else { 1.0 };
+            return Some(lengths[k - 1] + f * (lengths[k] - lengths[k - 1]));
+        }
+    }
+    None
+}
+
+/// The sweep analysis over `(L, summary)` points (any order).
+pub fn analyse_lengths(points: &[(f64, &Summary)]) -> Option<SweepResult> {
+    let mut pts: Vec<(f64, &Summary)> = points.to_vec();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let first = pts.first()?.1;
+    let names: Vec<String> = first.species.iter().map(|s| s.name.clone()).collect();
+    let rule = first.small;
+    let lengths: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let peak = |f: &dyn Fn(&super::analyse::SpeciesDeposit) -> f64| -> Vec<Vec<f64>> {
+        pts.iter().map(|p| p.1.species.iter().map(f).collect()).collect()
+    };
+    let peak_height = peak(&|s| s.peak_height);
+    let peak_height_std = peak(&|s| s.peak_height_std);
+    let mean: Vec<f64> = peak_height.iter().map(|r| r[rule]).collect();
+    let reps = pts.iter().map(|p| p.1.species[rule].peak_heights.len()).min().unwrap_or(0);
+    let l_crit_replicas: Vec<Option<f64>> = (0..reps)
+        .map(|k| {
+            let p: Vec<f64> = pts.iter().map(|p| p.1.species[rule].peak_heights[k]).collect();
+            l_crit_rule(&lengths, &p)
+        })
+        .collect();
+    let got: Vec<f64> = l_crit_replicas.iter().flatten().copied().collect();
+    let l_crit_std = (got.len() >= 2).then(|| {
+        let m = got.iter().sum::<f64>() / got.len() as f64;
+        (got.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (got.len() - 1) as f64).sqrt()
+    });
+    Some(SweepResult {
+        l_crit: l_crit_rule(&lengths, &mean),
+        lengths,
+        rule_species: names[rule].clone(),
+        species: names,
+        peak_height,
+        peak_height_std,
+        l_crit_replicas,
+        l_crit_std,
+        l_crit_eq49: pts.iter().map(|p| p.1.l_crit_eq49).collect(),
+    })
+}
+
+/// The sweep in words, beside the source's 5.4 m (DEM) and 4.0 m (eq. 4.9).
+pub fn sweep_text(r: &SweepResult) -> String {
+    let mut t = String::from("chute-length sweep: peak height [%] per species\n  L [m]");
+    for s in &r.species {
+        let _ = write!(t, " {s:>16}");
+    }
+    t.push_str("   eq.4.9 L_crit [m]\n");
+    for (k, l) in r.lengths.iter().enumerate() {
+        let _ = write!(t, "  {l:5.2}");
+        for s in 0..r.species.len() {
+            let _ = write!(t, " {:8.2} +- {:5.2}", r.peak_height[k][s], r.peak_height_std[k][s]);
+        }
+        match r.l_crit_eq49[k] {
+            Some(x) => {
+                let _ = writeln!(t, "   {x:.3}");
+            }
+            None => t.push_str("   -\n"),
+        }
+    }
+    match r.l_crit {
+        Some(l) => {
+            let _ = write!(t, "  DEM L_crit ({}, 10 % of the drop left): {l:.3} m", r.rule_species);
+            if let Some(s) = r.l_crit_std {
+                let _ = write!(t, " +- {s:.3} m (replicas)");
+            }
+            let _ = writeln!(
+                t,
+                "; ratio to the source's DEM {SOURCE_L_CRIT_DEM} m: {:.3}, to its eq. 4.9 {SOURCE_L_CRIT_THEORY} m: {:.3}",
+                l / SOURCE_L_CRIT_DEM,
+                l / SOURCE_L_CRIT_THEORY
+            );
+        }
+        None => t.push_str("  DEM L_crit: not resolved (no drop of the peak height, or no plateau)\n"),
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rule_interpolates_where_the_drop_levels() {
+        // drop 40 -> 10; 10 % of the drop (3) is reached between 4 and 5 m
+        let l = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+        let p = [40.0, 30.0, 22.0, 16.0, 12.0, 10.5, 10.0];
+        let x = l_crit_rule(&l, &p).unwrap();
+        // at 4 m: 6 above the plateau, at 5 m: 2; 3 at 4 + (6 - 3) / (6 - 2) = 4.75
+        assert!((x - 4.75).abs() < 1e-12, "{x}");
+        // no drop: none
+        assert_eq!(l_crit_rule(&l, &[10.0; 7]), None);
+        // too few lengths
+        assert_eq!(l_crit_rule(&l[..2], &p[..2]), None);
+    }
+}

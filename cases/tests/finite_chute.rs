@@ -1,0 +1,141 @@
+//! The finite chute end to end on a reduced case (a few hundred spheres, a 0.2 m chute, soft
+//! spheres): every charged sphere ends in a bin, off the tray, or is reported as left; the
+//! large spheres land further out than the small ones; bad geometry is refused naming the
+//! field.
+
+use cases::framework::{self, Mode, RunOptions};
+use cases::systems::finite_chute::{FiniteChute, parse_case};
+use std::path::Path;
+
+const REDUCED: &str = r#"
+version = 1
+system = "finite_chute"
+name = "reduced"
+seed = 7
+
+[materials.ps]
+youngs_modulus = 2.9e7
+poisson_ratio = 0.33
+density = 1050.0
+friction = 0.3
+restitution = 0.5
+
+[contact]
+model = "hertz_restitution"
+
+[[mixture.species]]
+name = "d6"
+diameter = 0.006
+count = 240
+material = "ps"
+
+[[mixture.species]]
+name = "d14"
+diameter = 0.014
+count = 16
+material = "ps"
+
+[hopper]
+width = 0.07
+height = 0.16
+bottom = 0.05
+offset = 0.0
+packing = 0.3
+
+[gate]
+height = 0.05
+open_time = 0.1
+
+[chute]
+length = 0.25
+angle = 45.0
+wall_diameter = 0.004
+width = 0.036
+material = "ps"
+
+[tray]
+level = 0.4
+width = 0.5
+bins = 10
+bin_height = 0.03
+start = 0.0
+
+[run]
+time_limit = 2.0
+settle_speed = 0.1
+
+[output]
+sample_interval = 0.005
+"#;
+
+fn set(text: &str, key: &str, value: &str) -> String {
+    text.lines()
+        .map(|l| {
+            if l.split('=').next().map(str::trim) == Some(key) {
+                format!("{key} = {value}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn reduced_case_conserves_mass_and_sorts_by_size() {
+    let case = parse_case(REDUCED, Path::new("reduced.toml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        out: dir.path().join("out"),
+        mode: Mode::Fresh,
+        progress: false,
+        stop_after: None,
+    };
+    let o = framework::run::<FiniteChute>(&case, REDUCED, &opts).unwrap();
+    let s = o.summary.expect("the run finishes");
+    assert!(s.mass_balance_ok, "{}", cases::systems::finite_chute::analyse::summary_text(&s));
+    for sp in &s.species {
+        assert_eq!(
+            sp.in_bins + sp.off_tray + sp.left.iter().sum::<u64>(),
+            sp.charged
+        );
+        // the flow emptied hopper and chute before the time limit
+        assert_eq!(sp.left, [0, 0, 0], "{}: left {:?}", sp.name, sp.left);
+        assert!(sp.in_bins > 0);
+        let total: f64 = sp.fraction.iter().sum();
+        assert!((total - 100.0).abs() < 1e-9, "{total}");
+    }
+    // the large spheres land further from the chute: their mean landing x is larger
+    let csv = std::fs::read_to_string(o.dir.join("mass_fractions.csv")).unwrap();
+    let mut mean = [0.0f64; 2];
+    for line in csv.lines().filter(|l| !l.starts_with('#')).skip(1) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        mean[0] += v[1] * v[2] / 100.0;
+        mean[1] += v[1] * v[4] / 100.0;
+    }
+    assert!(
+        mean[1] > mean[0],
+        "mean landing x: small {} m, large {} m",
+        mean[0],
+        mean[1]
+    );
+    let p = s.profile.as_ref().expect("a layer crossed the mid-chute slice");
+    assert!(p.u_avg > 0.0 && p.layer_height > 0.0);
+    assert!(o.dir.join("profile.csv").exists() && o.dir.join("xc.csv").exists());
+    assert!(!s.ks.is_empty());
+}
+
+#[test]
+fn bad_geometry_is_refused_naming_the_field() {
+    let p = Path::new("reduced.toml");
+    let e = parse_case(&set(REDUCED, "level", "0.1"), p).unwrap_err().to_string();
+    assert!(e.contains("`tray.level`") && e.contains("below the chute exit"), "{e}");
+    let e = parse_case(&set(REDUCED, "length", "0.05"), p).unwrap_err().to_string();
+    assert!(e.contains("`chute.length`") && e.contains("hopper mouth"), "{e}");
+    let e = parse_case(&set(REDUCED, "count", "100000"), p).unwrap_err().to_string();
+    assert!(e.contains("`hopper.height`") && e.contains("room for the charge"), "{e}");
+    let gate_low = REDUCED.replace("[gate]\nheight = 0.05", "[gate]\nheight = 0.01");
+    let e = parse_case(&gate_low, p).unwrap_err().to_string();
+    assert!(e.contains("`gate.height`") && e.contains("inside the hopper"), "{e}");
+    assert!(e.contains("reduced.toml:"), "the error names file and line: {e}");
+}
