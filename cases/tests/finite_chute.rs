@@ -93,7 +93,11 @@ fn reduced_case_conserves_mass_and_sorts_by_size() {
     };
     let o = framework::run::<FiniteChute>(&case, REDUCED, &opts).unwrap();
     let s = o.summary.expect("the run finishes");
-    assert!(s.mass_balance_ok, "{}", cases::systems::finite_chute::analyse::summary_text(&s));
+    assert!(
+        s.mass_balance_ok,
+        "{}",
+        cases::systems::finite_chute::analyse::summary_text(&s)
+    );
     for sp in &s.species {
         assert_eq!(
             sp.in_bins + sp.off_tray + sp.left.iter().sum::<u64>(),
@@ -105,21 +109,19 @@ fn reduced_case_conserves_mass_and_sorts_by_size() {
         let total: f64 = sp.fraction.iter().sum();
         assert!((total - 100.0).abs() < 1e-9, "{total}");
     }
-    // the large spheres land further from the chute: their mean landing x is larger
-    let csv = std::fs::read_to_string(o.dir.join("mass_fractions.csv")).unwrap();
-    let mut mean = [0.0f64; 2];
-    for line in csv.lines().filter(|l| !l.starts_with('#')).skip(1) {
-        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        mean[0] += v[1] * v[2] / 100.0;
-        mean[1] += v[1] * v[4] / 100.0;
-    }
+    // the source's signature of segregation on the chute (Fig. 39): the large spheres'
+    // distribution is narrower, its peak higher, than the small ones'
+    let (small, large) = (&s.species[0], &s.species[1]);
     assert!(
-        mean[1] > mean[0],
-        "mean landing x: small {} m, large {} m",
-        mean[0],
-        mean[1]
+        large.peak_height > small.peak_height,
+        "peak heights: small {} %, large {} %",
+        small.peak_height,
+        large.peak_height
     );
-    let p = s.profile.as_ref().expect("a layer crossed the mid-chute slice");
+    let p = s
+        .profile
+        .as_ref()
+        .expect("a layer crossed the mid-chute slice");
     assert!(p.u_avg > 0.0 && p.layer_height > 0.0);
     assert!(o.dir.join("profile.csv").exists() && o.dir.join("xc.csv").exists());
     assert!(!s.ks.is_empty());
@@ -128,14 +130,35 @@ fn reduced_case_conserves_mass_and_sorts_by_size() {
 #[test]
 fn bad_geometry_is_refused_naming_the_field() {
     let p = Path::new("reduced.toml");
-    let e = parse_case(&set(REDUCED, "level", "0.1"), p).unwrap_err().to_string();
-    assert!(e.contains("`tray.level`") && e.contains("below the chute exit"), "{e}");
-    let e = parse_case(&set(REDUCED, "length", "0.05"), p).unwrap_err().to_string();
-    assert!(e.contains("`chute.length`") && e.contains("hopper mouth"), "{e}");
-    let e = parse_case(&set(REDUCED, "count", "100000"), p).unwrap_err().to_string();
-    assert!(e.contains("`hopper.height`") && e.contains("room for the charge"), "{e}");
+    let e = parse_case(&set(REDUCED, "level", "0.1"), p)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`tray.level`") && e.contains("below the chute exit"),
+        "{e}"
+    );
+    let e = parse_case(&set(REDUCED, "length", "0.05"), p)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`chute.length`") && e.contains("hopper mouth"),
+        "{e}"
+    );
+    let e = parse_case(&set(REDUCED, "count", "100000"), p)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`hopper.height`") && e.contains("room for the charge"),
+        "{e}"
+    );
     let gate_low = REDUCED.replace("[gate]\nheight = 0.05", "[gate]\nheight = 0.01");
     let e = parse_case(&gate_low, p).unwrap_err().to_string();
-    assert!(e.contains("`gate.height`") && e.contains("inside the hopper"), "{e}");
-    assert!(e.contains("reduced.toml:"), "the error names file and line: {e}");
+    assert!(
+        e.contains("`gate.height`") && e.contains("inside the hopper"),
+        "{e}"
+    );
+    assert!(
+        e.contains("reduced.toml:"),
+        "the error names file and line: {e}"
+    );
 }

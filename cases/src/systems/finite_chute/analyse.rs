@@ -306,7 +306,10 @@ pub fn read_measured(
     for (l, row) in lines {
         let v: Vec<&str> = row.split(',').map(str::trim).collect();
         if v.len() != cols.len() {
-            return Err(bad(l + 1, format!("{} values, the header has {}", v.len(), cols.len())));
+            return Err(bad(
+                l + 1,
+                format!("{} values, the header has {}", v.len(), cols.len()),
+            ));
         }
         let b: usize = v[0]
             .parse()
@@ -335,7 +338,9 @@ pub fn ks_tests(
     let mut out = Vec::new();
     let (big, small) = case.large_small();
     let pool = |s: usize| -> Vec<f64> {
-        recs.iter().flat_map(|r| r.landed_x[s].iter().copied()).collect()
+        recs.iter()
+            .flat_map(|r| r.landed_x[s].iter().copied())
+            .collect()
     };
     let mut push = |what: String, a: &[f64], b: &[f64]| {
         if let Ok(t) = ks_two_sample(a, b, KsMethod::Asymptotic) {
@@ -417,7 +422,10 @@ pub fn analyse(
         let peak_bin = (0..case.bins)
             .max_by(|&a, &b| fraction[a].total_cmp(&fraction[b]).then(b.cmp(&a)))
             .map_or(1, |b| b + 1);
-        let in_bins: u64 = recs.iter().map(|r| r.counts.iter().map(|b| b[s]).sum::<u64>()).sum();
+        let in_bins: u64 = recs
+            .iter()
+            .map(|r| r.counts.iter().map(|b| b[s]).sum::<u64>())
+            .sum();
         let off_tray: u64 = recs.iter().map(|r| r.off_tray[s]).sum();
         let mut left = [0; 3];
         for r in recs {
@@ -441,7 +449,9 @@ pub fn analyse(
             charged,
         });
     }
-    let mut csv = String::from("# mass fraction of each species per bin [%] (bin 1: wall side); x_centre [m]\nbin,x_centre_m");
+    let mut csv = String::from(
+        "# mass fraction of each species per bin [%] (bin 1: wall side); x_centre [m]\nbin,x_centre_m",
+    );
     for sp in &species {
         let _ = write!(csv, ",{0}_percent,{0}_std_percent", sp.name);
     }
@@ -456,13 +466,17 @@ pub fn analyse(
     write(&dir.join("mass_fractions.csv"), &csv)?;
     let prof = profile(recs);
     if let Some((rows, _)) = &prof {
-        let mut t = String::from("# mid-chute slice: height above the chute n [m], spheres per sample, mean along-slope velocity u [m/s]\nn_m,spheres,u_m_per_s\n");
+        let mut t = String::from(
+            "# mid-chute slice: height above the chute n [m], spheres per sample, mean along-slope velocity u [m/s]\nn_m,spheres,u_m_per_s\n",
+        );
         for (n, c, u) in rows {
             let _ = writeln!(t, "{n:.6},{c:.4},{u:.6}");
         }
         write(&dir.join("profile.csv"), &t)?;
     }
-    let mut xc = String::from("# replica, normalised time t_bar, X_c = (X_big - X_small) / (0.5 L_plug)\nreplica,t_bar,x_c\n");
+    let mut xc = String::from(
+        "# replica, normalised time t_bar, X_c = (X_big - X_small) / (0.5 L_plug)\nreplica,t_bar,x_c\n",
+    );
     let mut xc_max = Vec::new();
     for (k, r) in recs.iter().enumerate() {
         let series = xc_series(r);
@@ -492,7 +506,10 @@ pub fn analyse(
             dbar,
             gamma_dot: p.shear_rate,
         };
-        Some((th.segregation_time().ok()?, th.critical_length_from_velocity(p.u_avg).ok()?))
+        Some((
+            th.segregation_time().ok()?,
+            th.critical_length_from_velocity(p.u_avg).ok()?,
+        ))
     });
     Ok(Summary {
         name: case.name.clone(),
@@ -540,7 +557,11 @@ pub fn summary_text(s: &Summary) -> String {
     let _ = writeln!(
         t,
         "  mass balance: {}",
-        if s.mass_balance_ok { "every sphere accounted for" } else { "MISMATCH" }
+        if s.mass_balance_ok {
+            "every sphere accounted for"
+        } else {
+            "MISMATCH"
+        }
     );
     if let Some(p) = &s.profile {
         let _ = writeln!(

@@ -69,7 +69,9 @@ fn across(case: &FiniteChuteCase) -> Vec<f64> {
     let d = case.wall_diameter;
     if case.side_walls {
         let n = ((case.width / d).floor() as usize).max(1);
-        (0..n).map(|k| (k as f64 + 0.5) * case.width / n as f64).collect()
+        (0..n)
+            .map(|k| (k as f64 + 0.5) * case.width / n as f64)
+            .collect()
     } else {
         let n = ((case.width / d).round() as usize).max(1);
         (0..n).map(|k| k as f64 * case.width / n as f64).collect()
@@ -98,12 +100,22 @@ fn wall_lines(case: &FiniteChuteCase) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
     // upstream wall from just above the chute surface
     walls.extend(along([x0, z0 + d], [0.0, 1.0], top - z0 - d, d));
     let x1 = x0 + case.hopper_width;
-    walls.extend(along([x1, case.hopper_bottom], [0.0, 1.0], case.hopper_height, d));
+    walls.extend(along(
+        [x1, case.hopper_bottom],
+        [0.0, 1.0],
+        case.hopper_height,
+        d,
+    ));
     let wb = case.tray_width / case.bins as f64;
     let floor = -case.tray_level;
     for k in 0..=case.bins {
         let x = case.tray_start + k as f64 * wb;
-        walls.extend(along([x, floor + 0.5 * d], [0.0, 1.0], case.bin_height - 0.5 * d, d));
+        walls.extend(along(
+            [x, floor + 0.5 * d],
+            [0.0, 1.0],
+            case.bin_height - 0.5 * d,
+            d,
+        ));
     }
     let gate = along(
         [x0 + d, case.gate_height],
@@ -161,7 +173,11 @@ pub fn place_charge(
         ]
     };
     let mut order: Vec<usize> = (0..case.species.len()).collect();
-    order.sort_by(|&a, &b| case.species[b].diameter.total_cmp(&case.species[a].diameter));
+    order.sort_by(|&a, &b| {
+        case.species[b]
+            .diameter
+            .total_cmp(&case.species[a].diameter)
+    });
     let wanted = case.flowing_count();
     let mut out = Vec::with_capacity(wanted);
     let max_attempts = 5000 * wanted as u64 + 100_000;
@@ -256,8 +272,16 @@ pub fn build(case: &FiniteChuteCase, replica: usize) -> Result<(System, Geometry
     let wm = ids[case.wall_material];
     let floor = -case.tray_level;
     b.add_plane(Plane::fixed([0.0, 0.0, floor], [0.0, 0.0, 1.0], wm));
-    b.add_plane(Plane::fixed([lo[0] + case.wall_diameter, 0.0, 0.0], [1.0, 0.0, 0.0], wm));
-    b.add_plane(Plane::fixed([hi[0] - case.wall_diameter, 0.0, 0.0], [-1.0, 0.0, 0.0], wm));
+    b.add_plane(Plane::fixed(
+        [lo[0] + case.wall_diameter, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        wm,
+    ));
+    b.add_plane(Plane::fixed(
+        [hi[0] - case.wall_diameter, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        wm,
+    ));
     b.add_plane(Plane::fixed([0.0, 0.0, hi[2] - 0.05], [0.0, 0.0, -1.0], wm));
     if case.side_walls {
         b.add_plane(Plane::fixed([0.0, 0.0, 0.0], [0.0, 1.0, 0.0], wm));
@@ -282,7 +306,9 @@ pub fn build(case: &FiniteChuteCase, replica: usize) -> Result<(System, Geometry
     let mut gate = Vec::new();
     for xz in &gate_line {
         for &y in &ys {
-            gate.push(b.add_wall_sphere(Sphere::new([xz[0], y, xz[1]], rw, wm).with_species(tag), 0));
+            gate.push(
+                b.add_wall_sphere(Sphere::new([xz[0], y, xz[1]], rw, wm).with_species(tag), 0),
+            );
             n_walls += 1;
         }
     }

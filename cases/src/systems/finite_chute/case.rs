@@ -298,7 +298,10 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
             .iter()
             .position(|m| &m.name == v.get_ref())
             .ok_or_else(|| {
-                let names: Vec<String> = materials.iter().map(|m| format!("\"{}\"", m.name)).collect();
+                let names: Vec<String> = materials
+                    .iter()
+                    .map(|m| format!("\"{}\"", m.name))
+                    .collect();
                 f.err(
                     Some(v.span()),
                     field,
@@ -355,7 +358,13 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
     let h = &raw.hopper;
     let hopper_width = f.positive(&h.width, "hopper.width", " m")?;
     let hopper_height = f.positive(&h.height, "hopper.height", " m")?;
-    let hopper_bottom = f.range(&h.bottom, "hopper.bottom", End::Open(0.0), End::Open(100.0), " m")?;
+    let hopper_bottom = f.range(
+        &h.bottom,
+        "hopper.bottom",
+        End::Open(0.0),
+        End::Open(100.0),
+        " m",
+    )?;
     let hopper_offset = f.opt(&h.offset, 0.0, |v| {
         f.range(v, "hopper.offset", End::Closed(0.0), End::Open(100.0), " m")
     })?;
@@ -363,8 +372,20 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
         f.range(v, "hopper.packing", End::Open(0.0), End::Closed(0.5), "")
     })?;
     let c = &raw.chute;
-    let length = f.range(&c.length, "chute.length", End::Open(0.0), End::Closed(100.0), " m")?;
-    let angle_deg = f.range(&c.angle, "chute.angle", End::Open(0.0), End::Open(90.0), " degrees")?;
+    let length = f.range(
+        &c.length,
+        "chute.length",
+        End::Open(0.0),
+        End::Closed(100.0),
+        " m",
+    )?;
+    let angle_deg = f.range(
+        &c.angle,
+        "chute.angle",
+        End::Open(0.0),
+        End::Open(90.0),
+        " degrees",
+    )?;
     let wall_diameter = f.range(
         &c.wall_diameter,
         "chute.wall_diameter",
@@ -376,7 +397,13 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
     let wall_material = mat_index(&c.material, "chute.material")?;
     let g = &raw.gate;
     let gate_height = f.positive(&g.height, "gate.height", " m")?;
-    let gate_open = f.range(&g.open_time, "gate.open_time", End::Closed(0.0), End::Open(1e6), " s")?;
+    let gate_open = f.range(
+        &g.open_time,
+        "gate.open_time",
+        End::Closed(0.0),
+        End::Open(1e6),
+        " s",
+    )?;
     let t = &raw.tray;
     let tray_level = f.positive(&t.level, "tray.level", " m")?;
     let tray_width = f.positive(&t.width, "tray.width", " m")?;
@@ -392,7 +419,13 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
         Some(v) => Some(f.positive(v, "run.time_step", " s")?),
     };
     let rayleigh_fraction = f.opt(&r.rayleigh_fraction, 0.2, |v| {
-        f.range(v, "run.rayleigh_fraction", End::Open(0.0), End::Closed(1.0), "")
+        f.range(
+            v,
+            "run.rayleigh_fraction",
+            End::Open(0.0),
+            End::Closed(1.0),
+            "",
+        )
     })?;
     let replicas = match &r.replicas {
         None => 1,
@@ -407,7 +440,13 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
         f.positive(v, "output.slice_width", " m")
     })?;
     let vtk_interval = f.opt(&o.vtk_interval, 0.0, |v| {
-        f.range(v, "output.vtk_interval", End::Closed(0.0), End::Open(1e6), " s")
+        f.range(
+            v,
+            "output.vtk_interval",
+            End::Closed(0.0),
+            End::Open(1e6),
+            " s",
+        )
     })?;
     let measured = raw.compare.measured.as_ref().map(|m| {
         let p = Path::new(m.get_ref());
@@ -529,7 +568,10 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
             Some(c.width.span()),
             "chute.width",
             width,
-            &format!(">= {} m (periodic: two cut-off lengths)", 2.0 * d_max + wall_diameter),
+            &format!(
+                ">= {} m (periodic: two cut-off lengths)",
+                2.0 * d_max + wall_diameter
+            ),
         ));
     }
     if sample_interval < case.expected_dt() {
@@ -548,13 +590,24 @@ fn materials(
     raw: &BTreeMap<String, RawMaterial>,
 ) -> Result<Vec<MaterialSpec>, CaseError> {
     if raw.is_empty() {
-        return Err(f.err(None, "materials", "(none)", "at least one [materials.NAME] table"));
+        return Err(f.err(
+            None,
+            "materials",
+            "(none)",
+            "at least one [materials.NAME] table",
+        ));
     }
     let mut out = Vec::new();
     for (name, m) in raw {
         let fld = |k: &str| format!("materials.{name}.{k}");
         let e = f.positive(&m.youngs_modulus, &fld("youngs_modulus"), " Pa")?;
-        let nu = f.range(&m.poisson_ratio, &fld("poisson_ratio"), End::Open(-1.0), End::Open(0.5), "")?;
+        let nu = f.range(
+            &m.poisson_ratio,
+            &fld("poisson_ratio"),
+            End::Open(-1.0),
+            End::Open(0.5),
+            "",
+        )?;
         let rho = f.positive(&m.density, &fld("density"), " kg/m^3")?;
         let mu = f.opt(&m.friction, 0.5, |v| {
             f.range(v, &fld("friction"), End::Closed(0.0), End::Closed(10.0), "")
@@ -563,7 +616,13 @@ fn materials(
             f.range(v, &fld("restitution"), End::Open(0.0), End::Closed(1.0), "")
         })?;
         let roll = f.opt(&m.rolling_friction, 0.0, |v| {
-            f.range(v, &fld("rolling_friction"), End::Closed(0.0), End::Closed(1.0), "")
+            f.range(
+                v,
+                &fld("rolling_friction"),
+                End::Closed(0.0),
+                End::Closed(1.0),
+                "",
+            )
         })?;
         let ys = f.opt(&m.yield_stress, f64::INFINITY, |v| {
             f.positive(v, &fld("yield_stress"), " Pa")

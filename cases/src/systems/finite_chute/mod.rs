@@ -132,10 +132,15 @@ impl framework::System for FiniteChute {
     ) -> Result<Control, FiniteChuteError> {
         let done = rec.sample(case, sys)?;
         let every = vtk_every(case, sys.dt());
-        if every > 0 && (sys.step_count() / steps_per_sample(case, sys.dt())).is_multiple_of(every) {
+        if every > 0 && (sys.step_count() / steps_per_sample(case, sys.dt())).is_multiple_of(every)
+        {
             rec.write_vtk(sys, ctx.dir)?;
         }
-        Ok(if done { Control::Done } else { Control::Continue })
+        Ok(if done {
+            Control::Done
+        } else {
+            Control::Continue
+        })
     }
 
     fn last_sample_time(rec: &Recorder) -> Option<f64> {
@@ -165,9 +170,8 @@ impl framework::System for FiniteChute {
                     .collect::<Vec<_>>(),
             );
             let path = ctx.dir.join("particles.pvd");
-            crate::fsutil::write_atomic(&path, pvd.as_bytes()).map_err(|source| {
-                analyse::AnalysisError::Write { path, source }
-            })?;
+            crate::fsutil::write_atomic(&path, pvd.as_bytes())
+                .map_err(|source| analyse::AnalysisError::Write { path, source })?;
         }
         let _ = case;
         Ok(())

@@ -80,7 +80,11 @@ impl Recorder {
     }
 
     /// Writes a VTK frame of the system.
-    pub fn write_vtk(&mut self, sys: &dem::System, dir: &Path) -> Result<(), dem::io::vtk::VtkError> {
+    pub fn write_vtk(
+        &mut self,
+        sys: &dem::System,
+        dir: &Path,
+    ) -> Result<(), dem::io::vtk::VtkError> {
         let vtk_dir = dir.join("vtk");
         std::fs::create_dir_all(&vtk_dir).map_err(|source| dem::io::vtk::VtkError::Io {
             path: vtk_dir.clone(),
@@ -133,7 +137,9 @@ impl Recorder {
             let (x, z) = (p.position[k][0], p.position[k][2]);
             let v = p.velocity[k];
             let sp = p.species[k] as usize;
-            if z < rim && v.norm() < case.settle_speed {
+            // the speed in the x-z plane: across a periodic width a sphere on the floor can
+            // roll on for ever (no rolling resistance), in the same bin
+            if z < rim && v[0].hypot(v[2]) < case.settle_speed {
                 settled.push((p.id[k], sp, x));
                 continue;
             }
@@ -160,12 +166,8 @@ impl Recorder {
             let oc = self.on_chute.get_or_insert([t, t]);
             oc[1] = t;
             if cen[0][0] > 0.0 && cen[1][0] > 0.0 {
-                self.centroids.push([
-                    t,
-                    cen[0][1] / cen[0][0],
-                    cen[1][1] / cen[1][0],
-                    s_hi - s_lo,
-                ]);
+                self.centroids
+                    .push([t, cen[0][1] / cen[0][0], cen[1][1] / cen[1][0], s_hi - s_lo]);
             }
         }
         if slice.n.iter().any(|&n| n > 0) && self.t_open.is_some() {

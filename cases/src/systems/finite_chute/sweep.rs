@@ -53,7 +53,11 @@ pub fn l_crit_rule(lengths: &[f64], p: &[f64]) -> Option<f64> {
         let e = p[k] - plateau;
         if e <= target {
             let e0 = p[k - 1] - plateau;
-            let f = if e0 > e { (e0 - target) / (e0 - e) } else { 1.0 };
+            let f = if e0 > e {
+                (e0 - target) / (e0 - e)
+            } else {
+                1.0
+            };
             return Some(lengths[k - 1] + f * (lengths[k] - lengths[k - 1]));
         }
     }
@@ -69,15 +73,24 @@ pub fn analyse_lengths(points: &[(f64, &Summary)]) -> Option<SweepResult> {
     let rule = first.small;
     let lengths: Vec<f64> = pts.iter().map(|p| p.0).collect();
     let peak = |f: &dyn Fn(&super::analyse::SpeciesDeposit) -> f64| -> Vec<Vec<f64>> {
-        pts.iter().map(|p| p.1.species.iter().map(f).collect()).collect()
+        pts.iter()
+            .map(|p| p.1.species.iter().map(f).collect())
+            .collect()
     };
     let peak_height = peak(&|s| s.peak_height);
     let peak_height_std = peak(&|s| s.peak_height_std);
     let mean: Vec<f64> = peak_height.iter().map(|r| r[rule]).collect();
-    let reps = pts.iter().map(|p| p.1.species[rule].peak_heights.len()).min().unwrap_or(0);
+    let reps = pts
+        .iter()
+        .map(|p| p.1.species[rule].peak_heights.len())
+        .min()
+        .unwrap_or(0);
     let l_crit_replicas: Vec<Option<f64>> = (0..reps)
         .map(|k| {
-            let p: Vec<f64> = pts.iter().map(|p| p.1.species[rule].peak_heights[k]).collect();
+            let p: Vec<f64> = pts
+                .iter()
+                .map(|p| p.1.species[rule].peak_heights[k])
+                .collect();
             l_crit_rule(&lengths, &p)
         })
         .collect();
@@ -109,7 +122,11 @@ pub fn sweep_text(r: &SweepResult) -> String {
     for (k, l) in r.lengths.iter().enumerate() {
         let _ = write!(t, "  {l:5.2}");
         for s in 0..r.species.len() {
-            let _ = write!(t, " {:8.2} +- {:5.2}", r.peak_height[k][s], r.peak_height_std[k][s]);
+            let _ = write!(
+                t,
+                " {:8.2} +- {:5.2}",
+                r.peak_height[k][s], r.peak_height_std[k][s]
+            );
         }
         match r.l_crit_eq49[k] {
             Some(x) => {
@@ -120,7 +137,11 @@ pub fn sweep_text(r: &SweepResult) -> String {
     }
     match r.l_crit {
         Some(l) => {
-            let _ = write!(t, "  DEM L_crit ({}, 10 % of the drop left): {l:.3} m", r.rule_species);
+            let _ = write!(
+                t,
+                "  DEM L_crit ({}, 10 % of the drop left): {l:.3} m",
+                r.rule_species
+            );
             if let Some(s) = r.l_crit_std {
                 let _ = write!(t, " +- {s:.3} m (replicas)");
             }
@@ -131,7 +152,9 @@ pub fn sweep_text(r: &SweepResult) -> String {
                 l / SOURCE_L_CRIT_THEORY
             );
         }
-        None => t.push_str("  DEM L_crit: not resolved (no drop of the peak height, or no plateau)\n"),
+        None => {
+            t.push_str("  DEM L_crit: not resolved (no drop of the peak height, or no plateau)\n")
+        }
     }
     t
 }
