@@ -19,7 +19,7 @@ pub use analyse::Summary;
 pub use case::{FINITE_CHUTE_TOML, FiniteChuteCase, parse_case};
 pub use record::Recorder;
 
-use crate::framework::{self, CaseError, Control, Ctx, Schedule, Sizes, budget};
+use crate::framework::{self, CaseError, Control, Ctx, Schedule, Sizes, SweepPoint, budget};
 use std::path::Path;
 
 /// The case file's `system` value.
@@ -188,6 +188,27 @@ impl framework::System for FiniteChute {
 
     fn summary_text(summary: &Summary) -> String {
         analyse::summary_text(summary)
+    }
+
+    fn sweep_analysis(
+        points: &[SweepPoint<'_, Self>],
+        dir: &Path,
+        _progress: bool,
+    ) -> Result<Option<String>, FiniteChuteError> {
+        // the L_crit rule reads peak heights against the chute length
+        let pts: Vec<(f64, &Summary)> = points
+            .iter()
+            .filter(|p| p.key == "chute.length")
+            .map(|p| (p.case.length, p.summary))
+            .collect();
+        let Some(r) = sweep::analyse_lengths(&pts) else {
+            return Ok(None);
+        };
+        let path = dir.join("length_sweep.json");
+        let json = serde_json::to_string_pretty(&r).expect("a sweep result serialises");
+        crate::fsutil::write_atomic(&path, json.as_bytes())
+            .map_err(|source| analyse::AnalysisError::Write { path, source })?;
+        Ok(Some(sweep::sweep_text(&r)))
     }
 
     fn layout_sample() -> Recorder {
