@@ -72,10 +72,8 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             });
         }
         let e_before = self.mechanical_energy();
-        for k in 0..n {
-            if drop[k] {
-                self.index_of_id[self.p.id[k] as usize] = REMOVED;
-            }
+        for (k, _) in drop.iter().enumerate().filter(|(_, d)| **d) {
+            self.index_of_id[self.p.id[k] as usize] = REMOVED;
         }
         // new index of each old one (kept particles only)
         let mut new_of_old = vec![REMOVED; n];
