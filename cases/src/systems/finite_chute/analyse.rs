@@ -14,6 +14,9 @@
 //! - `X_c = (X_c,big - X_c,small) / (0.5 L_plug)` against `(t - t_entry) / (t_exit - t_entry)`
 //!   with t_entry, t_exit the first and last sample with a sphere on the chute.
 
+// Bins index several parallel arrays (counts, centres, fractions) at once.
+#![allow(clippy::needless_range_loop)]
+
 use super::case::FiniteChuteCase;
 use super::record::{PROFILE_BIN, Recorder};
 use fitting::stats::{KsMethod, ks_two_sample};
@@ -182,9 +185,12 @@ pub fn bin_centres(case: &FiniteChuteCase) -> Vec<f64> {
         .collect()
 }
 
+/// Rows `(n [m], spheres per sample, u [m/s])` of the mid-chute profile.
+pub type ProfileRows = Vec<(f64, f64, f64)>;
+
 /// The mid-chute profile from all replicas' slices: rows `(n, spheres per sample, u)` and the
 /// summary numbers.
-pub fn profile(recs: &[Recorder]) -> Option<(Vec<(f64, f64, f64)>, Profile)> {
+pub fn profile(recs: &[Recorder]) -> Option<(ProfileRows, Profile)> {
     let slices: Vec<_> = recs.iter().flat_map(|r| r.slices.iter()).collect();
     let total = |s: &&super::record::SliceSample| s.n.iter().map(|&n| n as u64).sum::<u64>();
     let max = slices.iter().map(total).max()?;

@@ -45,7 +45,7 @@ pub fn l_crit_rule(lengths: &[f64], p: &[f64]) -> Option<f64> {
     }
     let plateau = p[n - 1];
     let drop = p[0] - plateau;
-    if !(drop > 0.0) {
+    if drop.is_nan() || drop <= 0.0 {
         return None;
     }
     let target = PLATEAU_FRACTION * drop;
