@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// The case file (TOML, see docs/cases.md), or the name of an embedded case:
-    /// `periodic_chute` (the source's full-size case), `demo`, `pegs`, `drum` or `ratchet`
+    /// `periodic_chute` (the source's full-size case), `demo`, `pegs`, `drum`, `finite_chute` or `ratchet`
     /// (`systems::EMBEDDED`).
     pub case: PathBuf,
     /// Output folder (default `segflow-out/<case name>`); a run works in `OUT.partial` and

@@ -1,7 +1,7 @@
 //! # The case framework: one shape for every system
 //!
-//! A *system* (the periodic chute, the peg separator, and the finite chute, drum, ratchet
-//! and DPD droplet to come) is a type that implements [`System`]: how its case file is
+//! A *system* (the periodic chute, the peg separator, the finite chute, the rotating drum
+//! and the vibrating ratchet, in [`crate::systems`]) is a type that implements [`System`]: how its case file is
 //! parsed and validated, how the DEM system is built, what is recorded at each sample (a
 //! system may change the DEM system between samples: remove particles, move walls), what
 //! is written as the run goes and what the analysis at the end gives. Everything else is

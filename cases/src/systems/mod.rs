@@ -4,6 +4,7 @@
 
 pub mod chute;
 pub mod drum;
+pub mod finite_chute;
 
 /// The `system` values a case file may name, with one line on each.
 pub const SYSTEMS: &[(&str, &str)] = &[
@@ -14,6 +15,10 @@ pub const SYSTEMS: &[(&str, &str)] = &[
     (
         "drum",
         "rotating drum with baffles, layer passes and mixing against revolutions (chapter 3)",
+    ),
+    (
+        "finite_chute",
+        "finite chute with hopper, gate and bins, deposit and critical chute length (sections 4.3-4.4)",
     ),
     (
         "pegs",
@@ -35,6 +40,7 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("demo", chute::DEMO_TOML),
     ("pegs", pegs::PEGS_TOML),
     ("drum", drum::DRUM_TOML),
+    ("finite_chute", finite_chute::FINITE_CHUTE_TOML),
     ("ratchet", ratchet::RATCHET_TOML),
 ];
 
@@ -55,6 +61,7 @@ pub fn dispatch<V: Visit>(name: &str, v: V) -> Option<V::Output> {
         pegs::PegSeparator::NAME => v.visit::<pegs::PegSeparator>(),
         ratchet::Ratchet::NAME => v.visit::<ratchet::Ratchet>(),
         drum::Drum::NAME => v.visit::<drum::Drum>(),
+        finite_chute::NAME => v.visit::<finite_chute::FiniteChute>(),
         _ => return None,
     })
 }
