@@ -306,6 +306,28 @@ pub fn pvd_string(entries: &[(f64, String)]) -> String {
     s
 }
 
+/// Writes `snap` as frame `k = frames.len()` of a series, `<dir>/<base>_<k:06>.vtp` (`dir`
+/// created if missing), and appends `(time, file name)` to `frames`: the series of
+/// [`VtkSeries`] with the list kept by the caller (a checkpointed recorder), which writes
+/// the `.pvd` index ([`pvd_string`]) where and when it wants. Returns the path written.
+pub fn write_frame(
+    dir: &Path,
+    base: &str,
+    frames: &mut Vec<(f64, String)>,
+    snap: &Snapshot,
+    encoding: VtkEncoding,
+) -> Result<PathBuf, VtkError> {
+    std::fs::create_dir_all(dir).map_err(|source| VtkError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let name = format!("{base}_{:06}.vtp", frames.len());
+    let path = dir.join(&name);
+    write_vtp_with(&path, snap, encoding)?;
+    frames.push((snap.time, name));
+    Ok(path)
+}
+
 /// A time series of `.vtp` files with its `.pvd` index, in one directory.
 ///
 /// Step `k` goes to `<dir>/<base>_<k:06>.vtp`; after every step `<dir>/<base>.pvd` is
@@ -349,10 +371,13 @@ impl VtkSeries {
 
     /// Writes the next step and updates the `.pvd`; returns the path of the `.vtp`.
     pub fn write_step(&mut self, snap: &Snapshot) -> Result<PathBuf, VtkError> {
-        let name = format!("{}_{:06}.vtp", self.base, self.entries.len());
-        let path = self.dir.join(&name);
-        write_vtp_with(&path, snap, self.encoding)?;
-        self.entries.push((snap.time, name));
+        let path = write_frame(
+            &self.dir,
+            &self.base,
+            &mut self.entries,
+            snap,
+            self.encoding,
+        )?;
         let pvd = self.pvd_path();
         write_atomic(&pvd, pvd_string(&self.entries).as_bytes()).map_err(|source| {
             VtkError::Io {

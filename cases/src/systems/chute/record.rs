@@ -234,15 +234,14 @@ impl RecorderState {
         sys: &dem::System,
         dir: &Path,
     ) -> Result<(), dem::io::vtk::VtkError> {
-        let vtk_dir = dir.join("vtk");
-        std::fs::create_dir_all(&vtk_dir).map_err(|source| dem::io::vtk::VtkError::Io {
-            path: vtk_dir.clone(),
-            source,
-        })?;
-        let name = format!("particles_{:06}.vtp", self.vtk.len());
-        dem::io::vtk::write_vtp_with(&vtk_dir.join(&name), &sys.snapshot(), case.vtk_encoding)?;
-        self.vtk.push((sys.time(), name));
-        Ok(())
+        dem::io::vtk::write_frame(
+            &dir.join("vtk"),
+            "particles",
+            &mut self.vtk,
+            &sys.snapshot(),
+            case.vtk_encoding,
+        )
+        .map(|_| ())
     }
 
     /// Records one sample of the engine's state; closes the window when it is full.

@@ -307,14 +307,14 @@ impl DrumRecorder {
         dir: &Path,
     ) -> Result<(), super::DrumError> {
         let vdir = dir.join("vtk");
-        std::fs::create_dir_all(&vdir).map_err(|source| super::DrumError::Write {
-            path: vdir.clone(),
-            source,
-        })?;
         let k = self.vtk.len();
-        let name = format!("drum_{k:06}.vtp");
-        dem::io::vtk::write_vtp_with(&vdir.join(&name), all, dem::io::vtk::VtkEncoding::Binary)?;
-        self.vtk.push((all.time, name));
+        dem::io::vtk::write_frame(
+            &vdir,
+            "drum",
+            &mut self.vtk,
+            all,
+            dem::io::vtk::VtkEncoding::Binary,
+        )?;
         if let Some(inside) = inside {
             // The in-layer series: the `species` array holds 0 (bed), 1 (in a layer), 2 (wall).
             let mut s = all.clone();

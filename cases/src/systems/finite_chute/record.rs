@@ -85,15 +85,14 @@ impl Recorder {
         sys: &dem::System,
         dir: &Path,
     ) -> Result<(), dem::io::vtk::VtkError> {
-        let vtk_dir = dir.join("vtk");
-        std::fs::create_dir_all(&vtk_dir).map_err(|source| dem::io::vtk::VtkError::Io {
-            path: vtk_dir.clone(),
-            source,
-        })?;
-        let name = format!("particles_{:06}.vtp", self.vtk.len());
-        dem::io::vtk::write_vtp(&vtk_dir.join(&name), &sys.snapshot())?;
-        self.vtk.push((sys.time(), name));
-        Ok(())
+        dem::io::vtk::write_frame(
+            &dir.join("vtk"),
+            "particles",
+            &mut self.vtk,
+            &sys.snapshot(),
+            dem::io::vtk::VtkEncoding::Ascii,
+        )
+        .map(|_| ())
     }
 
     /// One sample: opens the gate when due, counts and removes the settled spheres, records

@@ -173,20 +173,19 @@ impl RatchetRecorder {
         sys: &dem::System,
         dir: &Path,
     ) -> Result<(), dem::io::vtk::VtkError> {
-        let vtk_dir = dir.join("vtk");
-        std::fs::create_dir_all(&vtk_dir).map_err(|source| dem::io::vtk::VtkError::Io {
-            path: vtk_dir.clone(),
-            source,
-        })?;
-        let name = format!("particles_{:06}.vtp", self.vtk.len());
         let enc = if case.vtk_binary {
             dem::io::vtk::VtkEncoding::Binary
         } else {
             dem::io::vtk::VtkEncoding::Ascii
         };
-        dem::io::vtk::write_vtp_with(&vtk_dir.join(&name), &sys.snapshot(), enc)?;
-        self.vtk.push((sys.time(), name));
-        Ok(())
+        dem::io::vtk::write_frame(
+            &dir.join("vtk"),
+            "particles",
+            &mut self.vtk,
+            &sys.snapshot(),
+            enc,
+        )
+        .map(|_| ())
     }
 
     /// `displacement.csv`.
