@@ -11,63 +11,7 @@ use std::path::{Path, PathBuf};
 
 /// A tiny chute: 0.6 s of flow in 3 windows of 10 samples, a checkpoint every window,
 /// VTK every window, no fit (the analysis is the plots and the summary).
-const CHUTE: &str = r#"
-version = 1
-system = "periodic_chute"
-name = "tiny"
-seed = 11
-
-[materials.soft]
-youngs_modulus = 1.0e6
-poisson_ratio = 0.3
-density = 2500.0
-
-[contact]
-model = "hertz_restitution"
-
-[mixture]
-depth = 0.014
-
-[[mixture.species]]
-name = "small"
-diameter = 0.002
-volume_fraction = 0.5
-material = "soft"
-
-[[mixture.species]]
-name = "large"
-diameter = 0.004
-volume_fraction = 0.5
-material = "soft"
-
-[box]
-length = 0.02
-width = 0.012
-
-[base]
-diameter = 0.002
-coverage = 0.5
-material = "soft"
-
-[flow]
-angle = 25.0
-
-[initial]
-settle_time = 0.1
-
-[run]
-duration = 0.6
-
-[output]
-sample_interval = 0.02
-profile_interval = 0.2
-bins = 6
-checkpoint_interval = 0.2
-vtk_interval = 0.2
-
-[analysis]
-fit = false
-"#;
+const CHUTE: &str = include_str!("data/tiny_chute.toml");
 
 /// Four short peg trials.
 fn pegs_case() -> String {
@@ -210,9 +154,7 @@ fn damaged_or_foreign_checkpoints_are_refused_with_the_reason() {
     // the bounds check before: a panic or a slice past the end)
     let mut bad = good.clone();
     bad[36..44].copy_from_slice(&(u64::MAX - 3).to_le_bytes());
-    let sum = bad[36..].iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    });
+    let sum = dem::checkpoint::fnv1a(&bad[36..]);
     bad[28..36].copy_from_slice(&sum.to_le_bytes());
     std::fs::write(&ck, &bad).unwrap();
     let e = resume().unwrap_err().to_string();

@@ -27,7 +27,9 @@ const MAGIC: &[u8; 16] = b"SEGFLOW-DEM-CKP1";
 /// Current checkpoint format version.
 pub const CHECKPOINT_VERSION: u32 = 1;
 
-fn fnv1a(data: &[u8]) -> u64 {
+/// FNV-1a (64 bit) of `data`: the checksum of the engine's checkpoints, and of the case
+/// framework's.
+pub fn fnv1a(data: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in data {
         h ^= b as u64;

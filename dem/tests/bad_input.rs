@@ -120,11 +120,7 @@ fn checkpoint() -> Vec<u8> {
     sys.checkpoint_bytes()
 }
 
-fn fnv1a(data: &[u8]) -> u64 {
-    data.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
-    })
-}
+use dem::checkpoint::fnv1a;
 
 /// Re-sums the checksum, as a program writing its own checkpoints would.
 fn resum(mut b: Vec<u8>) -> Vec<u8> {

@@ -30,7 +30,7 @@ const DUMP_SMALL: &str = include_str!("../corpus/small.dump");
 const DUMP_TWO: &str = include_str!("../corpus/two_frames.dump");
 const DATA_SMALL: &str = include_str!("../corpus/small.data");
 const MODEL: &str = include_str!("../corpus/model.toml");
-const CASE_TINY_CHUTE: &str = include_str!("../corpus/case_tiny_chute.toml");
+const CASE_TINY_CHUTE: &str = include_str!("../../cases/tests/data/tiny_chute.toml");
 const REPORT_FIT: &str = include_str!("../corpus/report_fit.json");
 const REPORT_DIAGNOSIS: &str = include_str!("../corpus/report_diagnosis.json");
 const REPORT_SUMMARY: &str = include_str!("../corpus/report_summary.json");
@@ -350,11 +350,7 @@ fn checkpoint_seed() -> Vec<u8> {
     sys.checkpoint_bytes()
 }
 
-fn fnv1a(data: &[u8]) -> u64 {
-    data.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
-    })
-}
+use dem::checkpoint::fnv1a;
 
 /// Re-sums the checksum (nine inputs in ten) so that mutations reach the content.
 fn checkpoint_fixup(input: &mut [u8], u: &mut Unstructured<'_>) {

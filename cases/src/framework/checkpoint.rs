@@ -55,14 +55,7 @@ pub struct Saved<R> {
     pub current: Option<(R, Clock)>,
 }
 
-fn fnv1a(data: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in data {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
+use dem::checkpoint::fnv1a;
 
 /// Floats as their bit patterns (`encode`) and back.
 pub fn exact_floats(v: &mut serde_json::Value, encode: bool) {
