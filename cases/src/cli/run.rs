@@ -83,6 +83,17 @@ pub fn mode(resume: bool, force: bool) -> Mode {
     }
 }
 
+/// A run's error as the command line reports it: an unusable output folder is a usage error
+/// (exit code 2), a case-file error is shown as it is (it names file, line and field), and
+/// anything else gets `context` (what was being run, into where).
+pub fn cli_error(e: RunError, context: impl FnOnce() -> String) -> anyhow::Error {
+    match e {
+        e if e.is_usage() => super::UsageError(e.to_string()).into(),
+        RunError::Case(e) => e.into(),
+        e => anyhow::Error::new(e).context(context()),
+    }
+}
+
 /// The error for a `system` no system has: names the field, its line and the systems there are.
 pub fn unknown_system(text: &str, origin: &Path, header: &Header) -> anyhow::Error {
     let names: Vec<String> = SYSTEMS.iter().map(|(n, _)| format!("\"{n}\"")).collect();
@@ -153,16 +164,11 @@ fn run_system<S: System>(
         progress: !show.quiet && !show.json,
         stop_after: None,
     };
-    let result = match framework::run::<S>(&case, text, &opts) {
-        Ok(r) => r,
-        Err(e) if e.is_usage() => return Err(super::UsageError(e.to_string()).into()),
-        Err(RunError::Case(e)) => return Err(e.into()),
-        Err(e) => {
-            return Err(anyhow::Error::new(e)).with_context(|| {
-                format!("running case `{}` into {}", S::name(&case), out.display())
-            });
-        }
-    };
+    let result = framework::run::<S>(&case, text, &opts).map_err(|e| {
+        cli_error(e, || {
+            format!("running case `{}` into {}", S::name(&case), out.display())
+        })
+    })?;
     let summary = result
         .summary
         .as_ref()

@@ -3,12 +3,11 @@
 //! across the points (see [`crate::framework::sweep`]).
 
 use super::output::print_json;
-use super::run::{Show, mode, read_case, unknown_system};
+use super::run::{Show, cli_error, mode, read_case, unknown_system};
 use crate::framework::casefile::read_header;
 use crate::framework::overrides::{self, Override};
-use crate::framework::{self, RunError, SweepOptions, System};
+use crate::framework::{self, SweepOptions, System};
 use crate::systems::{self, Visit};
-use anyhow::Context;
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -69,17 +68,12 @@ impl Visit for SweepVisit<'_> {
             progress: !show.quiet && !show.json,
         };
         let (key, values) = &a.vary;
-        let outcome =
-            match framework::sweep::<S>(self.text, self.origin, &a.set, key, values, &opts) {
-                Ok(o) => o,
-                Err(e) if e.is_usage() => return Err(super::UsageError(e.to_string()).into()),
-                Err(RunError::Case(e)) => return Err(e.into()),
-                Err(e) => {
-                    return Err(anyhow::Error::new(e)).with_context(|| {
-                        format!("sweep of `{name}` over `{key}` into {}", out.display())
-                    });
-                }
-            };
+        let outcome = framework::sweep::<S>(self.text, self.origin, &a.set, key, values, &opts)
+            .map_err(|e| {
+                cli_error(e, || {
+                    format!("sweep of `{name}` over `{key}` into {}", out.display())
+                })
+            })?;
         if show.json {
             print_json(&outcome)?;
         } else {

@@ -90,7 +90,7 @@ fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> 
 }
 
 /// Whether `p` is absent or an empty folder.
-fn absent_or_empty(p: &Path) -> Result<bool, FolderError> {
+pub(crate) fn absent_or_empty(p: &Path) -> Result<bool, FolderError> {
     match std::fs::read_dir(p) {
         Ok(mut it) => Ok(it.next().is_none()),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(true),

@@ -132,7 +132,7 @@ pub fn sweep<S: System>(
         folders.push(folder);
         points.push((label, overrides::number(v), text, case));
     }
-    if opts.mode == Mode::Fresh && !absent_or_empty(&opts.out)? {
+    if opts.mode == Mode::Fresh && !super::outdir::absent_or_empty(&opts.out)? {
         return Err(RunError::Folder(super::FolderError::NotEmpty(
             opts.out.clone(),
         )));
@@ -231,17 +231,6 @@ fn write(path: &Path, text: &str) -> Result<(), RunError> {
         path: path.to_path_buf(),
         source,
     })
-}
-
-fn absent_or_empty(p: &Path) -> Result<bool, RunError> {
-    match std::fs::read_dir(p) {
-        Ok(mut it) => Ok(it.next().is_none()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(true),
-        Err(source) => Err(RunError::Write {
-            path: p.to_path_buf(),
-            source,
-        }),
-    }
 }
 
 #[cfg(test)]
