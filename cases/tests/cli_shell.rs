@@ -16,9 +16,11 @@ fn stdout_of(args: &[&str]) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
-const SUBCOMMANDS: [&str; 13] = [
+const SUBCOMMANDS: [&str; 15] = [
     "demo",
     "run",
+    "sweep",
+    "case",
     "coarse-grain",
     "solve",
     "predict",

@@ -12,6 +12,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 pub mod bench;
+pub mod case;
 pub mod coarse_grain;
 pub mod demo;
 pub mod diagnose;
@@ -45,6 +46,11 @@ pub const VERSION: &str = concat!(
     about = "segflow: DEM of granular flow coupled to a continuum model of size segregation"
 )]
 pub struct Cli {
+    /// Threads of the parallel work (DEM steps, fits, coarse-graining, sweeps); default: all
+    /// cores (or RAYON_NUM_THREADS). Results do not depend on it. `segflow bench dem` takes
+    /// a list (`--threads 1,2`) and runs once per count.
+    #[arg(long, global = true, value_delimiter = ',', value_name = "N")]
+    pub threads: Vec<usize>,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -57,6 +63,8 @@ pub enum Command {
     Demo(demo::DemoArgs),
     /// Run a case file (TOML).
     Run(run::RunArgs),
+    /// List the embedded cases, or print one (with `--set` overrides) to start a case file from.
+    Case(case::CaseArgs),
     /// Run a case once per value of one of its fields, and analyse across the points.
     Sweep(sweep::SweepArgs),
     /// Coarse-grain particle files (LAMMPS/LIGGGHTS dumps) into a dataset of depth profiles.
@@ -105,11 +113,42 @@ pub fn main() -> ExitCode {
     exit_code(dispatch(cli))
 }
 
-/// Runs one parsed command line.
-pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {
+/// Runs one parsed command line: on a pool of `--threads` threads when given.
+pub fn dispatch(mut cli: Cli) -> anyhow::Result<()> {
+    if cli.threads.contains(&0) {
+        return Err(UsageError("--threads must be >= 1".into()).into());
+    }
+    if let Command::Bench(bench::BenchArgs {
+        which: bench::BenchCommand::Dem(a),
+    }) = &mut cli.command
+    {
+        // the benchmark runs once per count, each on its own pool
+        a.threads = std::mem::take(&mut cli.threads);
+    }
+    match cli.threads[..] {
+        [] => run_command(cli.command),
+        [n] => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| anyhow::anyhow!("building a pool of {n} threads: {e}"))?
+            .install(|| run_command(cli.command)),
+        _ => Err(UsageError(format!(
+            "--threads {}: one thread count (a list is for `segflow bench dem` only)",
+            cli.threads
+                .iter()
+                .map(|n| n.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        ))
+        .into()),
+    }
+}
+
+fn run_command(command: Command) -> anyhow::Result<()> {
+    match command {
         Command::Demo(a) => demo::run(a),
         Command::Run(a) => run::run(a),
+        Command::Case(a) => case::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::CoarseGrain(a) => coarse_grain::run(a),
         Command::Solve(a) => solve::run(a),

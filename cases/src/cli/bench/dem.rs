@@ -27,8 +27,8 @@ pub struct DemBenchArgs {
     /// Tiling of the 20 d x 10 d chute cell along x and y (2 = the 17,496-sphere benchmark).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=16))]
     pub tile: u64,
-    /// Thread counts to run (default: 1 and all cores).
-    #[arg(long, value_delimiter = ',')]
+    /// Thread counts to run (the global `--threads 1,2`; default: 1 and all cores).
+    #[arg(skip)]
     pub threads: Vec<usize>,
     /// One JSON document on stdout instead of a table.
     #[arg(long)]
