@@ -252,11 +252,17 @@ fn predict_asks_the_model_of_a_model_file() {
 #[test]
 fn bench_continuum_reports_every_case() {
     let out = segflow()
-        .args(["bench", "continuum", "--repeats", "2", "--json"])
+        .args(["bench", "continuum", "--repeat", "2", "--json"])
         .output()
         .unwrap();
     let v = json(&out);
     let cases = v.as_array().unwrap();
     assert_eq!(cases.len(), 7);
     assert!(cases.iter().all(|c| c["min_s"].as_f64().unwrap() > 0.0));
+    // the benchmarks share the name `--repeat`; the old `--repeats` still reads
+    let old = segflow()
+        .args(["bench", "continuum", "--repeats", "1", "--json"])
+        .output()
+        .unwrap();
+    assert_eq!(json(&old).as_array().unwrap().len(), 7);
 }

@@ -5,7 +5,7 @@
 //!   2/4 mm mixture, shear rate 20/s, 13 output times 0..240 s) on default options, for the
 //!   base model and for each library effect that needs no temperature profile.
 //!
-//! Each case is run `--repeats` times on the calling thread; the minimum and the median time
+//! Each case is run `--repeat` times on the calling thread; the minimum and the median time
 //! per solve are reported.
 
 use super::super::output::{print_json, table};
@@ -18,9 +18,9 @@ use std::time::Instant;
 /// Arguments of `segflow bench continuum`.
 #[derive(Debug, Args)]
 pub struct ContinuumBenchArgs {
-    /// Solves per case, in 1..=100000.
-    #[arg(long, default_value_t = 200)]
-    pub repeats: usize,
+    /// Solves per case, in 1..=100000 (`--repeats` is accepted too).
+    #[arg(long, alias = "repeats", default_value_t = 200)]
+    pub repeat: usize,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -115,10 +115,10 @@ pub fn bench(repeats: usize) -> anyhow::Result<Vec<CaseTiming>> {
 
 /// Runs `segflow bench continuum`.
 pub fn run(args: ContinuumBenchArgs) -> anyhow::Result<()> {
-    if !(1..=100_000).contains(&args.repeats) {
-        return Err(UsageError(format!("--repeats {}: allowed 1..=100000", args.repeats)).into());
+    if !(1..=100_000).contains(&args.repeat) {
+        return Err(UsageError(format!("--repeat {}: allowed 1..=100000", args.repeat)).into());
     }
-    let res = bench(args.repeats)?;
+    let res = bench(args.repeat)?;
     if args.json {
         return print_json(&res);
     }
