@@ -5,7 +5,8 @@
 //! vorticity, the layer passes of every particle, the flowing layer at its midpoint and the
 //! tumbler relations of eqs. 3.1-3.6 beside it. The pipeline stages, one file each:
 //!
-//! - [`case`]: the case file ([`case::parse`], [`DRUM_TOML`]);
+//! - [`case`]: the case file's raw and resolved types ([`DRUM_TOML`]); `resolve`: the raw
+//!   file checked field by field into them ([`case::parse`]);
 //! - [`build`]: the drum in the DEM engine (wall, baffles, fill);
 //! - [`record`]: what is kept of every sample ([`DrumRecorder`]);
 //! - [`analyse`]: the measures, the files and the summary ([`DrumSummary`]), and the
@@ -15,6 +16,7 @@ pub mod analyse;
 pub mod build;
 pub mod case;
 pub mod record;
+mod resolve;
 
 pub use analyse::DrumSummary;
 pub use case::{DRUM_TOML, DrumCase};

@@ -3,7 +3,8 @@
 //! vibrates vertically; the asymmetry turns the vertical energy input into horizontal
 //! transport, at a different speed for each species. The pipeline stages:
 //!
-//! - [`case`]: the case file ([`case::parse`], [`RATCHET_TOML`] the source's set-up);
+//! - [`case`]: the case file's raw and resolved types ([`RATCHET_TOML`] the source's
+//!   set-up); `resolve`: the raw file checked field by field into them ([`case::parse`]);
 //! - [`build`]: the sawtooth of wall spheres, the walls, the placement;
 //! - [`record`]: mean displacement and height of each species at every sample, spatial
 //!   distributions, VTK frames;
@@ -14,6 +15,7 @@ pub mod analyse;
 pub mod build;
 pub mod case;
 pub mod record;
+mod resolve;
 
 pub use analyse::{RatchetSummary, SweepAnalysis, sweep_analysis};
 pub use case::{RATCHET_TOML, RatchetCase};
