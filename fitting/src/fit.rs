@@ -116,6 +116,48 @@ pub struct ParamEstimate {
     pub undetermined: bool,
     /// Fitted on a log scale.
     pub log_scale: bool,
+    /// Unit (`"1"`: dimensionless); `None` where the model does not say.
+    pub unit: Option<String>,
+}
+
+/// The unit of a parameter from its model description: `"1"` where it says `dimensionless`,
+/// and for the measurement terms (offsets and layering amplitudes, which add to `c`).
+fn unit_of(name: &str, model: &Model) -> Option<String> {
+    match model.param_specs().into_iter().find(|s| s.name == name) {
+        Some(s) => s
+            .description
+            .contains("dimensionless")
+            .then(|| "1".to_string()),
+        None => Some("1".to_string()),
+    }
+}
+
+/// Parameters in the one JSON shape of every file the project writes (`fit.json`,
+/// `diagnosis.json`, `summary.json`): an object by name, each entry
+/// `{"name", "value", "std_err", "ci95", "unit", "at_bound", "undetermined", "log_scale"}`
+/// (`std_err` and `ci95` null where the parameter is on a bound or undetermined).
+pub fn params_json(params: &[ParamEstimate]) -> serde_json::Value {
+    let mut m = serde_json::Map::new();
+    for p in params {
+        m.insert(
+            p.name.clone(),
+            serde_json::to_value(p).expect("a parameter serialises"),
+        );
+    }
+    serde_json::Value::Object(m)
+}
+
+/// `serialize_with` for a `Vec<ParamEstimate>` field: the shape of [`params_json`].
+pub fn serialize_params<S: serde::Serializer>(
+    params: &[ParamEstimate],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut m = s.serialize_map(Some(params.len()))?;
+    for p in params {
+        m.serialize_entry(&p.name, p)?;
+    }
+    m.end()
 }
 
 /// A closed-form prediction with its propagated uncertainty.
@@ -259,20 +301,12 @@ impl Fit {
     }
 
     /// The JSON document of the command-line contract: `effects`, `params` (by name, each with
-    /// `value`, `std_err`, `ci95`, plus `at_bound`), `chi2`, `chi2_red`, `rmse`, `aic`, `bic`,
+    /// `name`, `value`, `std_err`, `ci95`, `unit`, `at_bound`, `undetermined`, `log_scale`:
+    /// [`params_json`]), `chi2`, `chi2_red`, `rmse`, `aic`, `bic`,
     /// `predictions` (`t_S`, `f_crit`, `L_crit`, each with `value`, `std_err`, `ci95`), and the
     /// extra keys `n_points`, `n_params`, `chi2_p_value`, `correlation`, `leaves_unit_interval`.
     pub fn to_json(&self) -> serde_json::Value {
-        let mut params = serde_json::Map::new();
-        for p in &self.params {
-            params.insert(
-                p.name.clone(),
-                serde_json::json!({
-                    "value": p.value, "std_err": p.std_err, "ci95": p.ci95,
-                    "at_bound": p.at_bound, "undetermined": p.undetermined,
-                }),
-            );
-        }
+        let params = params_json(&self.params);
         serde_json::json!({
             "effects": self.effects,
             "params": params,
@@ -434,6 +468,7 @@ fn summarise(
                 at_bound: raw.at_bound[i],
                 undetermined: raw.undetermined[i],
                 log_scale: s.log_scale,
+                unit: unit_of(&s.name, model),
             }
         })
         .collect();

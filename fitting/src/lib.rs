@@ -19,7 +19,8 @@
 //!   `Solver`) behind the fits, independent of the physics ([`problem::Forward`]);
 //!   [`simplex`]: its derivative-free mode (argmin's Nelder-Mead on a box transform, with
 //!   curvature errors) for objectives that are not least squares, such as the peg walk's.
-//! - [`plot`]: SVG pictures; [`synth`]: seeded synthetic datasets.
+//! - [`export`]: a fit's model profile and residuals as CSV; [`plot`]: the one SVG writer of
+//!   the project and its pictures; [`synth`]: seeded synthetic datasets.
 //!
 //! ```no_run
 //! use fitting::{Dataset, DiagnoseOptions, diagnose};
@@ -39,6 +40,7 @@ pub mod diagnose;
 pub mod diagnose_guard;
 pub mod discover;
 pub mod engine;
+pub mod export;
 pub mod fit;
 mod linalg;
 pub mod lm;

@@ -1,12 +1,20 @@
-//! Pictures of a diagnosis as SVG: model against data at each time, the residual map, the
-//! error history.
+//! The project's one SVG writer and its pictures: models against data at each time, the
+//! residual map, the error history, and line plots of time series ([`LinePlot`], used by the
+//! systems' run folders).
 //!
-//! A small SVG writer of our own rather than a plotting crate: raster back ends need system
-//! fonts to draw text at write time, which build and CI machines often lack, while SVG text
-//! is drawn by the viewer. The files are plain SVG 1.1, written atomically.
+//! A small SVG writer of our own rather than a plotting crate (plotters' SVG back end would
+//! also do without system fonts, but its legends draw one style for every series and its
+//! text is placed from font metrics it guesses): our pictures need little (lines, dots, bars,
+//! cells, text) and SVG text is drawn by the viewer. The files are plain SVG 1.1, written
+//! atomically. Conventions every picture keeps: data are dots with one-sigma bars drawn over
+//! them (with end caps, so a bar smaller than the dot still shows), models are lines (the
+//! start or source's model dashed, the final model solid), one legend entry per series whose
+//! symbol is the series' own, and numbers in captions with three significant digits
+//! ([`fmt_sig`]).
 
 use crate::data::{DataError, Profiles};
 use crate::diagnose::{AutoDiagnosis, Diagnosis, Step};
+use crate::fit::Fit;
 use crate::residuals::ResidualAnalysis;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -65,18 +73,94 @@ impl Svg {
         );
     }
 
-    /// A polyline through `pts`.
+    /// An open circle (outline only).
+    pub fn ring(&mut self, x: f64, y: f64, r: f64, stroke: &str) {
+        let _ = writeln!(
+            self.body,
+            r##"<circle cx="{x:.2}" cy="{y:.2}" r="{r}" fill="#ffffff" stroke="{stroke}" stroke-width="1"/>"##
+        );
+    }
+
+    /// A polyline through `pts` (points that are not finite are left out).
     pub fn polyline(&mut self, pts: &[(f64, f64)], stroke: &str, width: f64) {
+        self.styled_polyline(pts, stroke, width, false);
+    }
+
+    /// A polyline, dashed or not.
+    pub fn styled_polyline(&mut self, pts: &[(f64, f64)], stroke: &str, width: f64, dashed: bool) {
         let p: Vec<String> = pts
             .iter()
             .filter(|(x, y)| x.is_finite() && y.is_finite())
             .map(|(x, y)| format!("{x:.2},{y:.2}"))
             .collect();
+        if p.is_empty() {
+            return;
+        }
+        let dash = if dashed {
+            r#" stroke-dasharray="6,4""#
+        } else {
+            ""
+        };
         let _ = writeln!(
             self.body,
-            r#"<polyline points="{}" fill="none" stroke="{stroke}" stroke-width="{width}"/>"#,
+            r#"<polyline points="{}" fill="none" stroke="{stroke}" stroke-width="{width}"{dash}/>"#,
             p.join(" ")
         );
+    }
+
+    /// A horizontal error bar from `x1` to `x2` at height `y`, with end caps.
+    pub fn hbar(&mut self, x1: f64, x2: f64, y: f64, stroke: &str) {
+        self.line(x1, y, x2, y, stroke, 1.2);
+        self.line(x1, y - 2.5, x1, y + 2.5, stroke, 1.2);
+        self.line(x2, y - 2.5, x2, y + 2.5, stroke, 1.2);
+    }
+
+    /// Text in a colour.
+    pub fn text_coloured(&mut self, x: f64, y: f64, size: f64, anchor: &str, fill: &str, s: &str) {
+        let _ = writeln!(
+            self.body,
+            r#"<text x="{x:.2}" y="{y:.2}" font-family="sans-serif" font-size="{size}" text-anchor="{anchor}" fill="{fill}">{}</text>"#,
+            esc(s)
+        );
+    }
+
+    /// A legend entry: the series' own symbol at `(x, y)` (text baseline), then its label;
+    /// returns the x after it.
+    pub fn legend_entry(&mut self, x: f64, y: f64, entry: &Legend) -> f64 {
+        let sy = y - 3.5;
+        match entry.symbol {
+            Symbol::Dot => self.circle(x + 10.0, sy, 2.8, &entry.colour),
+            Symbol::DotWithBar => {
+                self.circle(x + 10.0, sy, 2.8, &entry.colour);
+                self.hbar(x + 2.0, x + 18.0, sy, "#222222");
+            }
+            Symbol::Ring => self.ring(x + 10.0, sy, 2.8, &entry.colour),
+            Symbol::Line => self.line(x, sy, x + 20.0, sy, &entry.colour, 2.0),
+            Symbol::LineDot => {
+                self.line(x, sy, x + 20.0, sy, &entry.colour, 2.0);
+                self.circle(x + 10.0, sy, 3.5, &entry.colour);
+            }
+            Symbol::Dashed => {
+                self.styled_polyline(&[(x, sy), (x + 20.0, sy)], &entry.colour, 2.0, true)
+            }
+        }
+        self.text(x + 25.0, y, LEGEND_SIZE, "start", &entry.label);
+        x + 25.0 + text_width(&entry.label, LEGEND_SIZE) + 14.0
+    }
+
+    /// The legend entries in rows from `(x, y)` within `width`; returns the y below them.
+    pub fn legend_rows(&mut self, x: f64, y: f64, width: f64, entries: &[Legend]) -> f64 {
+        let mut cx = x;
+        let mut cy = y;
+        for e in entries {
+            let w = 25.0 + text_width(&e.label, LEGEND_SIZE) + 14.0;
+            if cx > x && cx + w > x + width {
+                cx = x;
+                cy += LEGEND_ROW;
+            }
+            cx = self.legend_entry(cx, cy, e);
+        }
+        cy + LEGEND_ROW
     }
 
     /// Text; `anchor` is `start`, `middle` or `end`.
@@ -109,8 +193,45 @@ impl Svg {
     }
 }
 
+/// How a series is drawn, and so its legend symbol.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Symbol {
+    /// Dots (data).
+    Dot,
+    /// Dots with one-sigma bars (data with errors).
+    DotWithBar,
+    /// Open circles (data the fit did not compare).
+    Ring,
+    /// A solid line (a model).
+    Line,
+    /// A dashed line (the start or source's model).
+    Dashed,
+    /// A line through dots (a history).
+    LineDot,
+}
+
+/// One legend entry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Legend {
+    /// Its text.
+    pub label: String,
+    /// Its colour.
+    pub colour: String,
+    /// Its symbol (that of the series).
+    pub symbol: Symbol,
+}
+
+const LEGEND_SIZE: f64 = 11.0;
+const LEGEND_ROW: f64 = 16.0;
+
+/// The width of `s` in px at font size `size`, estimated for a sans-serif face (0.6 em per
+/// character: wide enough for the viewer's font, so laid-out labels do not overlap).
+pub fn text_width(s: &str, size: f64) -> f64 {
+    0.6 * size * s.chars().count() as f64
+}
+
 /// "Nice" tick values covering `[lo, hi]`.
-fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+pub fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     let span = (hi - lo).abs().max(1e-300);
     let raw = span / n.max(1) as f64;
     let mag = 10f64.powf(raw.log10().floor());
@@ -124,38 +245,163 @@ fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (start..=end).map(|k| k as f64 * step).collect()
 }
 
-fn fmt_tick(v: f64) -> String {
+/// A tick label: at most four decimals, trailing zeros trimmed.
+pub fn fmt_tick(v: f64) -> String {
     let s = format!("{v:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" { "0".into() } else { s.into() }
 }
 
-/// Model (line) against data (points with one-sigma bars) at each fitted time: one panel per
-/// time, `c` across, height up.
-pub fn profiles_svg(profiles: &Profiles, model: &[Vec<f64>], height: f64, title: &str) -> String {
-    let nt = model.len();
-    let cols = nt.clamp(1, 4);
-    let rows = nt.div_ceil(cols).max(1);
+/// `v` with `digits` significant digits, trailing zeros trimmed (`0.20976` -> `0.21` with 3),
+/// in exponent form outside `[1e-3, 1e5)`.
+pub fn fmt_sig(v: f64, digits: usize) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let digits = digits.max(1);
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        return format!("{v:.*e}", digits - 1);
+    }
+    let mag = a.log10().floor() as i64;
+    let decimals = (digits as i64 - 1 - mag).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" { "0".into() } else { s }
+}
+
+/// A colour from a small palette (the same for every picture).
+pub fn palette(k: usize) -> String {
+    const P: [&str; 8] = [
+        "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+    ];
+    P[k % P.len()].to_string()
+}
+
+const DATA_COLOUR: &str = "#1f77b4";
+const BAR_COLOUR: &str = "#222222";
+const START_COLOUR: &str = "#ff7f0e";
+const FINAL_COLOUR: &str = "#d62728";
+
+/// A model drawn against the data in [`profiles_svg`].
+#[derive(Debug, Clone)]
+pub struct ModelCurve<'a> {
+    /// Legend text: which model (`source's model `linear + asymmetric``).
+    pub label: String,
+    /// Its fit (model values on its compared bins at the fitted times).
+    pub fit: &'a Fit,
+    /// Dashed (the start or source's model) or solid (the final model).
+    pub dashed: bool,
+    /// Line colour.
+    pub colour: String,
+}
+
+/// At most this many panels in [`profiles_svg`] (times picked evenly, the last included).
+pub const MAX_PANELS: usize = 8;
+
+/// The fitted-time indices (into `fit.model`, i.e. `profiles.times[i + 1]`) of the panels.
+fn panel_times(n: usize) -> Vec<usize> {
+    if n <= MAX_PANELS {
+        (0..n).collect()
+    } else {
+        (0..MAX_PANELS)
+            .map(|k| k * (n - 1) / (MAX_PANELS - 1))
+            .collect()
+    }
+}
+
+/// Models (lines) against the data (dots with one-sigma bars) at the fitted times: one panel
+/// per time (at most [`MAX_PANELS`]), `c` across, height up. `profiles` is the dataset's full
+/// gridded view; bins no model compared are drawn as open circles.
+pub fn profiles_svg(
+    profiles: &Profiles,
+    curves: &[ModelCurve<'_>],
+    height: f64,
+    title: &str,
+) -> String {
+    let nt = curves
+        .iter()
+        .map(|m| m.fit.model.len())
+        .min()
+        .unwrap_or(0)
+        .min(profiles.times.len().saturating_sub(1));
+    let picks = panel_times(nt);
+    let cols = picks.len().clamp(1, 4);
+    let rows = picks.len().div_ceil(cols).max(1);
     let (pw, ph) = (230.0, 210.0);
     let (ml, mt) = (50.0, 40.0);
-    let mut svg = Svg::new(ml + cols as f64 * pw + 10.0, mt + rows as f64 * ph + 10.0);
+    let width = ml + cols as f64 * pw + 10.0;
+    let nb = profiles.n_bins();
+    let compared: Vec<bool> = (0..nb)
+        .map(|k| curves.iter().any(|m| m.fit.observed_bins.contains(&k)))
+        .collect();
+    let mut legend = vec![Legend {
+        label: "data (1 sigma bars)".into(),
+        colour: DATA_COLOUR.into(),
+        symbol: Symbol::DotWithBar,
+    }];
+    if compared.iter().any(|c| !c) {
+        legend.push(Legend {
+            label: "data not compared (boundary layer)".into(),
+            colour: DATA_COLOUR.into(),
+            symbol: Symbol::Ring,
+        });
+    }
+    for m in curves {
+        legend.push(Legend {
+            label: m.label.clone(),
+            colour: m.colour.clone(),
+            symbol: if m.dashed {
+                Symbol::Dashed
+            } else {
+                Symbol::Line
+            },
+        });
+    }
+    // Lay the legend out once to know its height.
+    let mut probe = Svg::new(width, 100.0);
+    let legend_bottom = probe.legend_rows(10.0, 44.0, width - 20.0, &legend);
+    let top = legend_bottom + 4.0 - mt;
+    let mut svg = Svg::new(width, mt + top + rows as f64 * ph + 10.0);
     svg.text(10.0, 22.0, 15.0, "start", title);
-    // A common c range over data and model.
+    svg.legend_rows(10.0, 44.0, width - 20.0, &legend);
+    // Model value of curve `m` at fitted time `i`, bin `k`.
+    let value = |m: &ModelCurve<'_>, i: usize, k: usize| {
+        m.fit
+            .observed_bins
+            .iter()
+            .position(|&b| b == k)
+            .map(|j| m.fit.model[i][j])
+    };
+    // A common c range over the data and the models.
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
-    for i in 0..nt {
-        for k in 0..profiles.n_bins() {
+    for &i in &picks {
+        for k in 0..nb {
             let (c, e) = (profiles.c[i + 1][k], profiles.c_err[i + 1][k]);
-            lo = lo.min(c - e).min(model[i][k]);
-            hi = hi.max(c + e).max(model[i][k]);
+            lo = lo.min(c - e);
+            hi = hi.max(c + e);
+            for m in curves {
+                if let Some(v) = value(m, i, k).filter(|v| v.is_finite()) {
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+            }
         }
     }
     lo = lo.min(0.0);
     hi = hi.max(1.0);
-    for i in 0..nt {
-        let (r, c) = (i / cols, i % cols);
+    for (p, &i) in picks.iter().enumerate() {
+        let (r, c) = (p / cols, p % cols);
         let x0 = ml + c as f64 * pw;
-        let y0 = mt + r as f64 * ph;
+        let y0 = mt + top + r as f64 * ph;
         let (w, h) = (pw - 40.0, ph - 45.0);
         let px = |v: f64| x0 + (v - lo) / (hi - lo) * w;
         let py = |y: f64| y0 + h - y / height * h;
@@ -176,28 +422,41 @@ pub fn profiles_svg(profiles: &Profiles, model: &[Vec<f64>], height: f64, title:
             y0 + h + 29.0,
             11.0,
             "middle",
-            &format!("c at t = {} s", profiles.times[i + 1]),
+            &format!("c at t = {} s", fmt_sig(profiles.times[i + 1], 3)),
         );
         if lo < 1.0 && hi > 1.0 {
             svg.line(px(1.0), y0, px(1.0), y0 + h, "#cccccc", 1.0);
         }
-        for k in 0..profiles.n_bins() {
-            let (cv, e) = (profiles.c[i + 1][k], profiles.c_err[i + 1][k]);
-            let y = py(profiles.y[k]);
-            svg.line(px(cv - e), y, px(cv + e), y, "#1f77b4", 1.0);
-            svg.circle(px(cv), y, 2.2, "#1f77b4");
+        for m in curves {
+            let pts: Vec<(f64, f64)> = (0..nb)
+                .filter_map(|k| value(m, i, k).map(|v| (px(v), py(profiles.y[k]))))
+                .collect();
+            svg.styled_polyline(&pts, &m.colour, 1.6, m.dashed);
         }
-        let pts: Vec<(f64, f64)> = (0..profiles.n_bins())
-            .map(|k| (px(model[i][k]), py(profiles.y[k])))
-            .collect();
-        svg.polyline(&pts, "#d62728", 1.6);
+        // Markers first, then the bars over them: a bar shorter than a dot still shows.
+        for k in 0..nb {
+            let (cv, y) = (profiles.c[i + 1][k], py(profiles.y[k]));
+            if compared[k] {
+                svg.circle(px(cv), y, 2.4, DATA_COLOUR);
+            } else {
+                svg.ring(px(cv), y, 2.4, DATA_COLOUR);
+            }
+        }
+        for k in 0..nb {
+            let (cv, e) = (profiles.c[i + 1][k], profiles.c_err[i + 1][k]);
+            svg.hbar(px(cv - e), px(cv + e), py(profiles.y[k]), BAR_COLOUR);
+        }
     }
     svg.finish()
 }
 
-/// Diverging colour for a residual in units of `c_err`, saturating at +-4.
-fn residual_colour(r: f64) -> String {
-    let s = (r / 4.0).clamp(-1.0, 1.0);
+/// Diverging colour for `s` in `[-1, 1]` (blue, white, red; saturating outside).
+fn diverging(s: f64) -> String {
+    let s = if s.is_finite() {
+        s.clamp(-1.0, 1.0)
+    } else {
+        0.0
+    };
     let (rr, gg, bb) = if s >= 0.0 {
         (255.0, 255.0 * (1.0 - s), 255.0 * (1.0 - s))
     } else {
@@ -206,14 +465,28 @@ fn residual_colour(r: f64) -> String {
     format!("#{:02x}{:02x}{:02x}", rr as u8, gg as u8, bb as u8)
 }
 
+/// The half-range of the residual map's colour scale: the largest `|residual|` (1 when all
+/// are zero), so the scale covers every cell.
+pub fn residual_scale(a: &ResidualAnalysis) -> f64 {
+    let m = a
+        .map
+        .iter()
+        .flatten()
+        .filter(|r| r.is_finite())
+        .fold(0.0f64, |m, r| m.max(r.abs()));
+    if m > 0.0 { m } else { 1.0 }
+}
+
 /// The residual map over `(t, y)` in units of `c_err` (red: data above the model, blue:
-/// below), with the systematic regions outlined.
+/// below) on a symmetric colour scale `+-max |residual|` with a labelled colour bar, the
+/// systematic regions outlined.
 pub fn residual_map_svg(a: &ResidualAnalysis, height: f64, title: &str) -> String {
     let nt = a.times.len();
     let nb = a.y.len();
     let (ml, mt, w, h) = (60.0, 40.0, 560.0, 360.0);
-    let mut svg = Svg::new(ml + w + 110.0, mt + h + 60.0);
+    let mut svg = Svg::new(ml + w + 130.0, mt + h + 60.0);
     svg.text(10.0, 22.0, 15.0, "start", title);
+    let scale = residual_scale(a);
     let cw = w / nt.max(1) as f64;
     let ch = h / nb.max(1) as f64;
     for i in 0..nt {
@@ -225,7 +498,7 @@ pub fn residual_map_svg(a: &ResidualAnalysis, height: f64, title: &str) -> Strin
                 y,
                 cw + 0.3,
                 ch + 0.3,
-                &residual_colour(a.map[i][k]),
+                &diverging(a.map[i][k] / scale),
                 None,
             );
         }
@@ -248,7 +521,7 @@ pub fn residual_map_svg(a: &ResidualAnalysis, height: f64, title: &str) -> Strin
     let step = nt.div_ceil(8).max(1);
     for i in (0..nt).step_by(step) {
         let x = ml + (i as f64 + 0.5) * cw;
-        svg.text(x, mt + h + 15.0, 10.0, "middle", &fmt_tick(a.times[i]));
+        svg.text(x, mt + h + 15.0, 10.0, "middle", &fmt_sig(a.times[i], 3));
     }
     svg.text(ml + w / 2.0, mt + h + 32.0, 11.0, "middle", "t [s]");
     for t in ticks(0.0, height, 5) {
@@ -257,34 +530,76 @@ pub fn residual_map_svg(a: &ResidualAnalysis, height: f64, title: &str) -> Strin
         svg.text(ml - 6.0, y + 3.0, 10.0, "end", &fmt_tick(t));
     }
     svg.vtext(ml - 45.0, mt + h / 2.0, 11.0, "y [m]");
-    // Colour bar.
+    // Colour bar from +scale (top) to -scale (bottom).
     let bx = ml + w + 30.0;
     for j in 0..80 {
-        let r = 4.0 - 8.0 * j as f64 / 79.0;
+        let s = 1.0 - 2.0 * (j as f64 + 0.5) / 80.0;
         svg.rect(
             bx,
             mt + j as f64 * h / 80.0,
             16.0,
             h / 80.0 + 0.3,
-            &residual_colour(r),
+            &diverging(s),
             None,
         );
     }
     svg.rect(bx, mt, 16.0, h, "none", Some("#444444"));
-    for v in [-4.0, -2.0, 0.0, 2.0, 4.0] {
-        let y = mt + (4.0 - v) / 8.0 * h;
-        svg.text(bx + 20.0, y + 3.0, 10.0, "start", &format!("{v:+}"));
+    for f in [1.0, 0.5, 0.0, -0.5, -1.0] {
+        let y = mt + (1.0 - f) / 2.0 * h;
+        let v = f * scale;
+        let label = if f == 0.0 {
+            "0".to_string()
+        } else {
+            format!("{}{}", if v > 0.0 { "+" } else { "" }, fmt_sig(v, 3))
+        };
+        svg.line(bx + 16.0, y, bx + 20.0, y, "#444444", 1.0);
+        svg.text(bx + 22.0, y + 3.0, 10.0, "start", &label);
     }
-    svg.text(bx, mt + h + 32.0, 10.0, "start", "(data - model) / c_err");
+    svg.vtext(bx + 75.0, mt + h / 2.0, 11.0, "(data - model) / c_err");
+    svg.text(
+        ml,
+        mt + h + 50.0,
+        10.0,
+        "start",
+        &format!(
+            "symmetric colour scale: +-{} c_err (the largest |residual|)",
+            fmt_sig(scale, 3)
+        ),
+    );
     svg.finish()
 }
 
-/// The error history of the `--auto` loop: `chi^2_red` (log scale) and RMSE at each step.
+/// The error history of the `--auto` loop: `chi^2_red` (log scale, left axis) and RMSE (right
+/// axis) at each step; the steps are numbered on the axis and named in a list below the
+/// plot, one line each, so long model names never overprint.
 pub fn history_svg(steps: &[Step], title: &str) -> String {
     let n = steps.len().max(1);
-    let (ml, mt, w, h) = (70.0, 40.0, 520.0, 300.0);
-    let mut svg = Svg::new(ml + w + 80.0, mt + h + 120.0);
+    let (ml, mt, w, h) = (70.0, 62.0, 520.0, 300.0);
+    let list_top = mt + h + 44.0;
+    let mut svg = Svg::new(ml + w + 80.0, list_top + 16.0 * n as f64 + 10.0);
     svg.text(10.0, 22.0, 15.0, "start", title);
+    svg.legend_rows(
+        ml,
+        44.0,
+        w,
+        &[
+            Legend {
+                label: "chi2_red (left, log scale)".into(),
+                colour: FINAL_COLOUR.into(),
+                symbol: Symbol::LineDot,
+            },
+            Legend {
+                label: "RMSE of c (right)".into(),
+                colour: DATA_COLOUR.into(),
+                symbol: Symbol::LineDot,
+            },
+            Legend {
+                label: "chi2_red = 1".into(),
+                colour: "#2ca02c".into(),
+                symbol: Symbol::Line,
+            },
+        ],
+    );
     svg.rect(ml, mt, w, h, "#fafafa", Some("#888888"));
     let lx = |i: usize| ml + (i as f64 + 0.5) * w / n as f64;
     let chi: Vec<f64> = steps.iter().map(|s| s.chi2_red.max(1e-3).log10()).collect();
@@ -299,7 +614,13 @@ pub fn history_svg(steps: &[Step], title: &str) -> String {
             continue;
         }
         svg.line(ml - 4.0, py(v), ml + w, py(v), "#dddddd", 1.0);
-        svg.text(ml - 6.0, py(v) + 3.0, 10.0, "end", &fmt_tick(10f64.powf(v)));
+        svg.text(
+            ml - 6.0,
+            py(v) + 3.0,
+            10.0,
+            "end",
+            &fmt_sig(10f64.powf(v), 3),
+        );
     }
     // chi2_red = 1 reference.
     if (clo..=chi_hi).contains(&0.0) {
@@ -310,9 +631,9 @@ pub fn history_svg(steps: &[Step], title: &str) -> String {
         .enumerate()
         .map(|(i, &v)| (lx(i), py(v)))
         .collect();
-    svg.polyline(&pts, "#d62728", 2.0);
+    svg.polyline(&pts, FINAL_COLOUR, 2.0);
     for &(x, y) in &pts {
-        svg.circle(x, y, 3.5, "#d62728");
+        svg.circle(x, y, 3.5, FINAL_COLOUR);
     }
     let rmax = steps.iter().map(|s| s.rmse).fold(0.0, f64::max).max(1e-12);
     let pr = |v: f64| mt + h - v / rmax * h;
@@ -321,65 +642,128 @@ pub fn history_svg(steps: &[Step], title: &str) -> String {
         .enumerate()
         .map(|(i, s)| (lx(i), pr(s.rmse)))
         .collect();
-    svg.polyline(&pts, "#1f77b4", 2.0);
+    svg.polyline(&pts, DATA_COLOUR, 2.0);
     for &(x, y) in &pts {
-        svg.circle(x, y, 3.5, "#1f77b4");
+        svg.circle(x, y, 3.5, DATA_COLOUR);
     }
     for t in ticks(0.0, rmax, 4) {
+        svg.line(ml + w, pr(t), ml + w + 4.0, pr(t), "#444444", 1.0);
         svg.text(ml + w + 6.0, pr(t) + 3.0, 10.0, "start", &fmt_tick(t));
     }
-    svg.vtext(ml - 50.0, mt + h / 2.0, 11.0, "chi2_red (red, log scale)");
-    svg.vtext(ml + w + 60.0, mt + h / 2.0, 11.0, "RMSE in c (blue)");
+    svg.vtext(ml - 50.0, mt + h / 2.0, 11.0, "chi2_red (log scale)");
+    svg.vtext(ml + w + 62.0, mt + h / 2.0, 11.0, "RMSE of c");
+    for i in 0..steps.len() {
+        svg.text(lx(i), mt + h + 16.0, 10.0, "middle", &i.to_string());
+    }
+    svg.text(ml + w / 2.0, mt + h + 32.0, 11.0, "middle", "step");
     for (i, s) in steps.iter().enumerate() {
-        let label = s.effects.join(" + ");
-        svg.text(lx(i), mt + h + 16.0, 10.0, "middle", &format!("step {i}"));
-        svg.text(lx(i), mt + h + 30.0, 9.0, "middle", &label);
+        let what = match &s.added {
+            Some(a) => format!("+ {a}: `{}`", s.effects.join(" + ")),
+            None => format!("`{}`", s.effects.join(" + ")),
+        };
+        svg.text(
+            ml,
+            list_top + 16.0 * i as f64,
+            10.0,
+            "start",
+            &format!(
+                "step {i}: {what}, chi2_red = {}, RMSE = {}",
+                fmt_sig(s.chi2_red, 3),
+                fmt_sig(s.rmse, 3)
+            ),
+        );
     }
     svg.finish()
 }
 
-/// Writes `profiles.svg` and `residuals.svg` for a diagnosis (and `history.svg` for an
-/// `--auto` run) into `dir`; returns the paths written.
-pub fn write_plots(
-    dir: &Path,
+/// The pictures of a diagnosis written by [`write_plots`] and [`write_plots_named`].
+fn diagnosis_pictures(
     profiles: &Profiles,
     height: f64,
-    diagnosis: &Diagnosis,
-    auto: Option<&AutoDiagnosis>,
-) -> Result<Vec<PathBuf>, DataError> {
+    first: &Diagnosis,
+    last: &Diagnosis,
+    steps: Option<&[Step]>,
+    start_name: &str,
+) -> Vec<(String, String)> {
+    let effects = |f: &Fit| f.effects.join(" + ");
+    let same = std::ptr::eq(first, last);
+    let mut curves = Vec::new();
+    if same {
+        curves.push(ModelCurve {
+            label: format!("model `{}`", effects(&first.base)),
+            fit: &first.base,
+            dashed: false,
+            colour: FINAL_COLOUR.into(),
+        });
+    } else {
+        curves.push(ModelCurve {
+            label: format!("{start_name} `{}`", effects(&first.base)),
+            fit: &first.base,
+            dashed: true,
+            colour: START_COLOUR.into(),
+        });
+        curves.push(ModelCurve {
+            label: format!("final model `{}`", effects(&last.base)),
+            fit: &last.base,
+            dashed: false,
+            colour: FINAL_COLOUR.into(),
+        });
+    }
+    let title = if same {
+        format!(
+            "model against data, chi2_red = {}",
+            fmt_sig(first.base.chi2_red, 3)
+        )
+    } else {
+        format!(
+            "models against data: chi2_red {} ({start_name}) -> {} (final model)",
+            fmt_sig(first.base.chi2_red, 3),
+            fmt_sig(last.base.chi2_red, 3)
+        )
+    };
+    let mut files = vec![(
+        "profiles.svg".to_string(),
+        profiles_svg(profiles, &curves, height, &title),
+    )];
+    let final_word = if same { "model" } else { "final model" };
+    files.push((
+        "residuals.svg".to_string(),
+        residual_map_svg(
+            &last.residuals,
+            height,
+            &format!(
+                "residuals of the {final_word} `{}`, systematic regions outlined",
+                effects(&last.base)
+            ),
+        ),
+    ));
+    if !same {
+        files.push((
+            "residuals_start.svg".to_string(),
+            residual_map_svg(
+                &first.residuals,
+                height,
+                &format!(
+                    "residuals of the {start_name} `{}`, systematic regions outlined",
+                    effects(&first.base)
+                ),
+            ),
+        ));
+    }
+    if let Some(steps) = steps {
+        files.push((
+            "history.svg".to_string(),
+            history_svg(steps, "error history of the automatic diagnosis"),
+        ));
+    }
+    files
+}
+
+fn write_all(dir: &Path, files: Vec<(String, String)>) -> Result<Vec<PathBuf>, DataError> {
     std::fs::create_dir_all(dir).map_err(|source| DataError::Write {
         path: dir.to_path_buf(),
         source,
     })?;
-    let model = diagnosis.base.effects.join(" + ");
-    let mut files = vec![
-        (
-            "profiles.svg",
-            profiles_svg(
-                &profiles.select_bins(&diagnosis.base.observed_bins),
-                &diagnosis.base.model,
-                height,
-                &format!(
-                    "model `{model}` (line) against data (points, 1 sigma), chi2_red = {:.3}",
-                    diagnosis.base.chi2_red
-                ),
-            ),
-        ),
-        (
-            "residuals.svg",
-            residual_map_svg(
-                &diagnosis.residuals,
-                height,
-                &format!("residuals of `{model}`, systematic regions outlined"),
-            ),
-        ),
-    ];
-    if let Some(a) = auto {
-        files.push((
-            "history.svg",
-            history_svg(&a.steps, "error history of segflow diagnose --auto"),
-        ));
-    }
     let mut out = Vec::new();
     for (name, text) in files {
         let p = dir.join(name);
@@ -387,6 +771,235 @@ pub fn write_plots(
         out.push(p);
     }
     Ok(out)
+}
+
+/// Writes `profiles.svg` (the model against the data; with `auto` the start model dashed and
+/// the final model solid) and `residuals.svg` (of the final model) for a diagnosis, and with
+/// `auto` also `residuals_start.svg` (of the start model, when the loop added something) and
+/// `history.svg`, into `dir`; returns the paths written. `profiles` is the dataset's full
+/// gridded view.
+pub fn write_plots(
+    dir: &Path,
+    profiles: &Profiles,
+    height: f64,
+    diagnosis: &Diagnosis,
+    auto: Option<&AutoDiagnosis>,
+) -> Result<Vec<PathBuf>, DataError> {
+    let files = match auto {
+        Some(a) => diagnosis_pictures(
+            profiles,
+            height,
+            &a.history[0],
+            diagnosis,
+            Some(&a.steps),
+            "start model",
+        ),
+        None => diagnosis_pictures(profiles, height, diagnosis, diagnosis, None, "start model"),
+    };
+    write_all(dir, files)
+}
+
+/// [`write_plots`] of an automatic diagnosis whose first model has a name of its own
+/// (`source's model` in the systems' runs).
+pub fn write_plots_named(
+    dir: &Path,
+    profiles: &Profiles,
+    height: f64,
+    auto: &AutoDiagnosis,
+    start_name: &str,
+) -> Result<Vec<PathBuf>, DataError> {
+    let files = diagnosis_pictures(
+        profiles,
+        height,
+        &auto.history[0],
+        auto.last(),
+        Some(&auto.steps),
+        start_name,
+    );
+    write_all(dir, files)
+}
+
+/// Writes `profiles.svg` (the model against the data) and `residuals.svg` (its residual map)
+/// of one fit into `dir`; returns the paths written. `profiles` is the dataset's full gridded
+/// view.
+pub fn write_fit_plots(
+    dir: &Path,
+    profiles: &Profiles,
+    height: f64,
+    fit: &Fit,
+) -> Result<Vec<PathBuf>, DataError> {
+    let effects = fit.effects.join(" + ");
+    let curve = ModelCurve {
+        label: format!("model `{effects}`"),
+        fit,
+        dashed: false,
+        colour: FINAL_COLOUR.into(),
+    };
+    let residuals = crate::residuals::analyse(
+        &profiles.select_bins(&fit.observed_bins),
+        &fit.model,
+        height,
+    );
+    let files = vec![
+        (
+            "profiles.svg".to_string(),
+            profiles_svg(
+                profiles,
+                &[curve],
+                height,
+                &format!(
+                    "model against data, chi2_red = {}",
+                    fmt_sig(fit.chi2_red, 3)
+                ),
+            ),
+        ),
+        (
+            "residuals.svg".to_string(),
+            residual_map_svg(
+                &residuals,
+                height,
+                &format!("residuals of the model `{effects}`, systematic regions outlined"),
+            ),
+        ),
+    ];
+    write_all(dir, files)
+}
+
+/// One series of a [`LinePlot`].
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// `(x, y)` points.
+    pub points: Vec<(f64, f64)>,
+    /// Stroke colour (SVG colour text).
+    pub colour: String,
+    /// Dashed line.
+    pub dashed: bool,
+    /// Draw markers instead of a line.
+    pub markers: bool,
+}
+
+/// A line plot (time series and the like): axis labels, series and optional vertical marker
+/// lines `(x, label)`; the legend on the right shows each series with its own symbol.
+#[derive(Debug, Clone, Default)]
+pub struct LinePlot {
+    /// Title.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// The series.
+    pub series: Vec<Series>,
+    /// Vertical marker lines.
+    pub vlines: Vec<(f64, String)>,
+}
+
+impl LinePlot {
+    /// Renders the plot as an SVG document (640 px wide plus the legend).
+    pub fn svg(&self) -> String {
+        let legend: Vec<Legend> = self
+            .series
+            .iter()
+            .map(|s| Legend {
+                label: s.label.clone(),
+                colour: s.colour.clone(),
+                symbol: if s.markers {
+                    Symbol::Dot
+                } else if s.dashed {
+                    Symbol::Dashed
+                } else {
+                    Symbol::Line
+                },
+            })
+            .collect();
+        let legend_w = legend
+            .iter()
+            .map(|l| 25.0 + text_width(&l.label, LEGEND_SIZE))
+            .fold(120.0f64, f64::max)
+            + 20.0;
+        let (pw, h) = (470.0, 420.0);
+        let (ml, mt, mb) = (70.0, 40.0, 50.0);
+        let w = ml + pw + legend_w;
+        let mut pts = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .peekable();
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        let any = pts.peek().is_some();
+        for &(x, y) in pts {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+        if !any {
+            (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+        }
+        if x1 <= x0 {
+            x1 = x0 + 1.0;
+        }
+        if y1 <= y0 {
+            y1 = y0 + 1.0;
+        }
+        let pad = 0.05 * (y1 - y0);
+        let (y0, y1) = (y0 - pad, y1 + pad);
+        let ph = h - mt - mb;
+        let px = |x: f64| ml + (x - x0) / (x1 - x0) * pw;
+        let py = |y: f64| h - mb - (y - y0) / (y1 - y0) * ph;
+        let mut svg = Svg::new(w, h);
+        svg.text(ml + pw / 2.0, 22.0, 14.0, "middle", &self.title);
+        svg.rect(ml, mt, pw, ph, "none", Some("#000000"));
+        for t in ticks(x0, x1, 5) {
+            svg.line(px(t), h - mb, px(t), h - mb + 5.0, "#000000", 1.0);
+            svg.text(px(t), h - mb + 18.0, 12.0, "middle", &fmt_tick(t));
+        }
+        for t in ticks(y0, y1, 5) {
+            svg.line(ml - 5.0, py(t), ml, py(t), "#000000", 1.0);
+            svg.text(ml - 8.0, py(t) + 4.0, 12.0, "end", &fmt_tick(t));
+        }
+        svg.text(ml + pw / 2.0, h - 12.0, 12.0, "middle", &self.x_label);
+        svg.vtext(16.0, mt + ph / 2.0, 12.0, &self.y_label);
+        for (x, label) in &self.vlines {
+            if x.is_finite() && *x >= x0 && *x <= x1 {
+                let _ = writeln!(
+                    svg.body,
+                    r#"<line x1="{0:.1}" y1="{1}" x2="{0:.1}" y2="{2}" stroke="grey" stroke-dasharray="2,3"/>"#,
+                    px(*x),
+                    mt,
+                    h - mb
+                );
+                svg.text_coloured(px(*x) + 3.0, mt + 12.0, 12.0, "start", "grey", label);
+            }
+        }
+        for se in &self.series {
+            let good: Vec<(f64, f64)> = se
+                .points
+                .iter()
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .map(|&(x, y)| (px(x), py(y)))
+                .collect();
+            if se.markers {
+                for &(x, y) in &good {
+                    svg.circle(x, y, 2.5, &se.colour);
+                }
+            } else {
+                svg.styled_polyline(&good, &se.colour, 1.5, se.dashed);
+            }
+        }
+        for (k, e) in legend.iter().enumerate() {
+            svg.legend_entry(ml + pw + 12.0, mt + 14.0 + LEGEND_ROW * k as f64, e);
+        }
+        svg.finish()
+    }
 }
 
 #[cfg(test)]
@@ -415,9 +1028,55 @@ mod tests {
     }
 
     #[test]
-    fn residual_colours_saturate_and_are_white_at_zero() {
-        assert_eq!(residual_colour(0.0), "#ffffff");
-        assert_eq!(residual_colour(10.0), "#ff0000");
-        assert_eq!(residual_colour(-10.0), "#0000ff");
+    fn diverging_colours_saturate_and_are_white_at_zero() {
+        assert_eq!(diverging(0.0), "#ffffff");
+        assert_eq!(diverging(1.0), "#ff0000");
+        assert_eq!(diverging(-3.0), "#0000ff");
+    }
+
+    #[test]
+    fn captions_have_three_significant_digits() {
+        assert_eq!(fmt_sig(0.20976267355271302, 3), "0.21");
+        assert_eq!(fmt_sig(12.345, 3), "12.3");
+        assert_eq!(fmt_sig(-20.3456, 3), "-20.3");
+        assert_eq!(fmt_sig(6.0, 3), "6");
+        assert_eq!(fmt_sig(1234.6, 3), "1235");
+        assert_eq!(fmt_sig(2.5e-5, 3), "2.50e-5");
+        assert_eq!(fmt_sig(0.0, 3), "0");
+    }
+
+    #[test]
+    fn line_plot_legend_symbols_match_the_series() {
+        let p = LinePlot {
+            title: "a < b".into(),
+            x_label: "t".into(),
+            y_label: "IS".into(),
+            series: vec![
+                Series {
+                    label: "line".into(),
+                    points: vec![(0.0, 0.0), (1.0, 1.0)],
+                    colour: palette(0),
+                    dashed: false,
+                    markers: false,
+                },
+                Series {
+                    label: "dots".into(),
+                    points: vec![(0.0, 1.0), (1.0, f64::NAN)],
+                    colour: palette(1),
+                    dashed: false,
+                    markers: true,
+                },
+            ],
+            vlines: vec![(0.5, "t95".into())],
+        };
+        let s = p.svg();
+        // One polyline for the line series (its legend symbol is a <line>), one dot for the
+        // finite point of the marker series plus one in its legend entry.
+        assert_eq!(s.matches("<polyline").count(), 1);
+        assert_eq!(s.matches("<circle").count(), 2);
+        let legend_dot = s.rfind("<circle").unwrap();
+        assert!(s[legend_dot..].contains(">dots</text>"));
+        assert!(s.contains("a &lt; b") && s.ends_with("</svg>\n"));
+        assert_eq!(ticks(0.0, 1.0, 5).len(), 6);
     }
 }

@@ -1,11 +1,13 @@
 //! `segflow diagnose`: where the model fails and which effect is missing.
 //!
-//! `segflow diagnose DATASET [--effects ...] [--auto] [--discover] [--json] [--plots DIR]`. The JSON
+//! `segflow diagnose DATASET [--effects ...] [--auto] [--discover] [--json] [--plots DIR]
+//! [--out DIR]` (`--out`: the folder of [`super::dataout::write_diagnosis`] and its pictures). The JSON
 //! document has the keys `base`, `candidates` (best first, each with `effect`, `delta_aic`,
 //! `p_value`, `chi2_red`, `params`), `indistinguishable`, `regions`, `verdict`, `suggested`,
 //! and with `--auto` also `steps` (`effects`, `chi2_red`, `rmse`) and `final`; see
 //! [`fitting::Diagnosis::to_json`] and [`fitting::AutoDiagnosis::to_json`].
 
+use super::dataout::{DiagnosisModels, write_diagnosis};
 use super::fit::{fit_report, load_dataset, model_of};
 use super::output::{print_json, table};
 use anyhow::Context;
@@ -28,9 +30,15 @@ pub struct DiagnoseArgs {
     /// Print one JSON document instead of tables.
     #[arg(long)]
     pub json: bool,
-    /// Write pictures (profiles.svg, residuals.svg, and history.svg with --auto) into DIR.
+    /// Write pictures (profiles.svg, residuals.svg, and with --auto residuals_start.svg and
+    /// history.svg) into DIR.
     #[arg(long, value_name = "DIR")]
     pub plots: Option<PathBuf>,
+    /// Write the results into DIR: diagnosis.json, the models against the data as CSV
+    /// (model_start.csv, model_final.csv with --auto, model_discovered.csv with --discover;
+    /// units in the column names) and the pictures in DIR/plots.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
     /// Then search the term library for what the (final) model misses, as
     /// `segflow discover` does; JSON key `discovery`.
     #[arg(long)]
@@ -78,7 +86,11 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<()> {
     }
     if args.auto {
         let auto = fitting::diagnose_auto(&ds, &model, &opts).with_context(ctx)?;
-        if let Some(dir) = &args.plots {
+        let plots = args
+            .plots
+            .clone()
+            .or(args.out.as_ref().map(|d| d.join("plots")));
+        if let Some(dir) = &plots {
             fitting::plot::write_plots(dir, &profiles, ds.height, auto.last(), Some(&auto))
                 .with_context(|| format!("writing pictures into {}", dir.display()))?;
         }
@@ -93,11 +105,20 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<()> {
         } else {
             None
         };
+        let mut v = auto.to_json();
+        if let Some(x) = &discovery {
+            v["discovery"] = x.to_json();
+        }
+        if let Some(dir) = &args.out {
+            let models = DiagnosisModels {
+                start: &auto.history[0].base,
+                final_fit: Some(auto.final_fit()),
+                suggested: None,
+                discovered: discovery.as_ref().and_then(|x| x.final_fit.as_ref()),
+            };
+            write_diagnosis(dir, &profiles, &v, &models)?;
+        }
         if args.json {
-            let mut v = auto.to_json();
-            if let Some(x) = &discovery {
-                v["discovery"] = x.to_json();
-            }
             return print_json(&v);
         }
         for (i, d) in auto.history.iter().enumerate() {
@@ -130,7 +151,11 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let d = fitting::diagnose(&ds, &model, &opts).with_context(ctx)?;
-    if let Some(dir) = &args.plots {
+    let plots = args
+        .plots
+        .clone()
+        .or(args.out.as_ref().map(|d| d.join("plots")));
+    if let Some(dir) = &plots {
         fitting::plot::write_plots(dir, &profiles, ds.height, &d, None)
             .with_context(|| format!("writing pictures into {}", dir.display()))?;
     }
@@ -139,11 +164,20 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<()> {
     } else {
         None
     };
+    let mut v = d.to_json();
+    if let Some(x) = &discovery {
+        v["discovery"] = x.to_json();
+    }
+    if let Some(dir) = &args.out {
+        let models = DiagnosisModels {
+            start: &d.base,
+            final_fit: None,
+            suggested: d.candidates.first().filter(|c| c.accepted).map(|c| &c.fit),
+            discovered: discovery.as_ref().and_then(|x| x.final_fit.as_ref()),
+        };
+        write_diagnosis(dir, &profiles, &v, &models)?;
+    }
     if args.json {
-        let mut v = d.to_json();
-        if let Some(x) = &discovery {
-            v["discovery"] = x.to_json();
-        }
         return print_json(&v);
     }
     print!("{}", diagnosis_report(&ds, &d));

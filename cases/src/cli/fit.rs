@@ -1,7 +1,7 @@
 //! `segflow fit`: fit the continuum model to a dataset.
 //!
-//! `segflow fit DATASET [--effects linear,asymmetric,...] [--json]`. DATASET is the folder or
-//! its `dataset.toml`. The JSON document has the keys `effects`, `params` (each with `value`,
+//! `segflow fit DATASET [--effects linear,asymmetric,...] [--json] [--out DIR]`. DATASET is the
+//! folder or its `dataset.toml`; `--out` writes the folder of [`super::dataout::write_fit`]. The JSON document has the keys `effects`, `params` (each with `value`,
 //! `std_err`, `ci95`), `chi2`, `chi2_red`, `rmse`, `aic`, `bic` and `predictions` (`t_S`,
 //! `f_crit`, `L_crit`), see [`fitting::Fit::to_json`].
 
@@ -28,6 +28,10 @@ pub struct FitArgs {
     /// No progress lines on stderr (shown after a few seconds otherwise).
     #[arg(long)]
     pub quiet: bool,
+    /// Also write into DIR: fit.json, model_fit.csv (the model against the data and the
+    /// residuals, units in the column names) and plots/profiles.svg, plots/residuals.svg.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
     /// How the model meets the measurement.
     #[command(flatten)]
     pub measurement: MeasurementArgs,
@@ -140,6 +144,12 @@ pub fn run(args: FitArgs) -> anyhow::Result<()> {
     };
     let fit = fitting::fit_model(&ds, &model, &opts)
         .with_context(|| format!("fitting dataset {}", args.dataset.display()))?;
+    if let Some(dir) = &args.out {
+        let profiles = ds
+            .profiles()
+            .with_context(|| format!("fitting dataset {}", args.dataset.display()))?;
+        super::dataout::write_fit(dir, &profiles, ds.height, &fit)?;
+    }
     if args.json {
         return print_json(&fit.to_json());
     }

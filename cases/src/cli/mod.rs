@@ -13,6 +13,7 @@ use std::process::ExitCode;
 
 pub mod bench;
 pub mod coarse_grain;
+mod dataout;
 pub mod demo;
 pub mod diagnose;
 pub mod discover;

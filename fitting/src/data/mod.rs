@@ -18,9 +18,17 @@
 //! [files]
 //! profiles = "profiles.csv"
 //!
+//! [units]           # optional: the unit of each CSV column (written by segflow)
+//! t = "s"
+//! y = "m"
+//! c = "1"           # "1": dimensionless
+//!
 //! [provenance]      # optional, free form (DEM code, run, seed, ...)
 //! code = "segflow-dem"
 //! ```
+//!
+//! The `[units]` table says what the columns are in (SI, [`COLUMN_UNITS`]); the reader accepts
+//! only those units, so a table that names another (`t = "ms"`) is an error naming the key.
 //!
 //! The CSV has the columns `t` (s), `y` [m above the base, centre of a bin], `c` (bin average),
 //! `c_err` (one standard deviation), `gamma_dot` [1/s] and optionally `T` [m^2/s^2, granular
@@ -270,7 +278,61 @@ struct TomlFile {
     flow: TomlFlow,
     files: TomlFiles,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    units: Option<BTreeMap<String, String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     provenance: Option<toml::Table>,
+}
+
+/// The unit of every profile column (`"1"`: dimensionless), as the optional `[units]` table
+/// of `dataset.toml` states them.
+pub const COLUMN_UNITS: [(&str, &str); 14] = [
+    ("t", "s"),
+    ("y", "m"),
+    ("c", "1"),
+    ("c_err", "1"),
+    ("gamma_dot", "1/s"),
+    ("T", "m^2/s^2"),
+    ("vx", "m/s"),
+    ("phi", "1"),
+    ("boundary", "1"),
+    ("c_err_rep", "1"),
+    ("p", "Pa"),
+    ("I", "1"),
+    ("w_s", "m/s"),
+    ("D_msd", "m^2/s"),
+];
+
+/// The unit of the profile column `column` ([`COLUMN_UNITS`]).
+pub fn column_unit(column: &str) -> Option<&'static str> {
+    COLUMN_UNITS
+        .iter()
+        .find(|(c, _)| *c == column)
+        .map(|(_, u)| *u)
+}
+
+/// Checks a `[units]` table: known columns in the units the reader assumes.
+fn check_units(path: &Path, units: &BTreeMap<String, String>) -> Result<(), DataError> {
+    for (column, unit) in units {
+        let message = match column_unit(column) {
+            None => format!(
+                "[units] key `{column}`: not a column (allowed: {})",
+                COLUMN_UNITS
+                    .iter()
+                    .map(|(c, _)| *c)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            Some(u) if u == unit.trim() => continue,
+            Some(u) => format!(
+                "[units] key `{column}` = \"{unit}\": the column is read in {u} (allowed: \"{u}\"; convert the column)"
+            ),
+        };
+        return Err(DataError::Toml {
+            path: path.to_path_buf(),
+            message,
+        });
+    }
+    Ok(())
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -318,6 +380,9 @@ impl Dataset {
             path: toml_path.clone(),
             message: toml_message(&text, &e),
         })?;
+        if let Some(u) = &file.units {
+            check_units(&toml_path, u)?;
+        }
         check_header_values(
             &toml_path,
             file.mixture.d_small,
@@ -383,13 +448,10 @@ impl Dataset {
             files: TomlFiles {
                 profiles: "profiles.csv".to_string(),
             },
+            units: None,
             provenance: self.provenance.clone(),
         };
         let toml_path = dir.join("dataset.toml");
-        let text = toml::to_string(&file).map_err(|e| DataError::Toml {
-            path: toml_path.clone(),
-            message: e.to_string(),
-        })?;
         let has = |f: fn(&Row) -> bool| self.rows.iter().any(f);
         let opt = [
             has(|r| r.temperature.is_some()),
@@ -411,6 +473,19 @@ impl Dataset {
                 .map(|(n, _)| *n),
         );
         header.extend(extra.iter().copied());
+        let file = TomlFile {
+            units: Some(
+                header
+                    .iter()
+                    .filter_map(|c| column_unit(c).map(|u| (c.to_string(), u.to_string())))
+                    .collect(),
+            ),
+            ..file
+        };
+        let text = toml::to_string(&file).map_err(|e| DataError::Toml {
+            path: toml_path.clone(),
+            message: e.to_string(),
+        })?;
         csv.push_str(&header.join(","));
         csv.push('\n');
         for r in &self.rows {

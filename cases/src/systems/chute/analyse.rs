@@ -56,16 +56,9 @@ pub struct DemOnsets {
     pub one_minus_lacey: Option<Onset>,
 }
 
-/// A parameter with its interval, for the summary.
-#[derive(Debug, Clone, Serialize)]
-pub struct Param {
-    /// Name.
-    pub name: String,
-    /// Value.
-    pub value: f64,
-    /// 95 % interval.
-    pub ci95: Option<[f64; 2]>,
-}
+/// A parameter with its error and interval, in the one shape of `fit.json` (see
+/// [`fitting::fit::params_json`]).
+pub type Param = fitting::fit::ParamEstimate;
 
 /// The whole post-run analysis.
 #[derive(Debug, Clone, Serialize)]
@@ -78,7 +71,8 @@ pub struct Analysis {
     pub c_mean: f64,
     /// Size ratio `dbar = d_small / d_large`.
     pub dbar: f64,
-    /// The source's model (`asymmetric`) fitted: parameters.
+    /// The source's model (`asymmetric`) fitted: parameters (by name, as in `fit.json`).
+    #[serde(serialize_with = "fitting::fit::serialize_params")]
     pub seed_params: Vec<Param>,
     /// Its reduced chi^2.
     pub seed_chi2_red: f64,
@@ -94,7 +88,8 @@ pub struct Analysis {
     pub added_effects: Vec<String>,
     /// Final model's effects.
     pub final_effects: Vec<String>,
-    /// Final model's parameters.
+    /// Final model's parameters (by name, as in `fit.json`).
+    #[serde(serialize_with = "fitting::fit::serialize_params")]
     pub final_params: Vec<Param>,
     /// Final model's reduced chi^2.
     pub final_chi2_red: f64,
@@ -216,14 +211,7 @@ pub struct WidthFit {
 }
 
 fn params_of(fit: &fitting::Fit) -> Vec<Param> {
-    fit.params
-        .iter()
-        .map(|p| Param {
-            name: p.name.clone(),
-            value: p.value,
-            ci95: p.ci95,
-        })
-        .collect()
+    fit.params.clone()
 }
 
 /// The seed's model: `linear` plus `asymmetric` (`w ~ beta + alpha (1 - c)`).
@@ -430,11 +418,7 @@ pub fn analyse(
         .filter(|e| !seed_names.contains(e))
         .cloned()
         .collect();
-    let k_d = final_fit.param("k_D").map(|p| Param {
-        name: p.name.clone(),
-        value: p.value,
-        ci95: p.ci95,
-    });
+    let k_d = final_fit.param("k_D").cloned();
     let analysis = Analysis {
         gbar,
         u_avg,

@@ -5,7 +5,11 @@
 //! OUT/fit.json         the source's model fitted (parameters, intervals, t_S)
 //! OUT/diagnosis.json   the automatic diagnosis (every step, final model, verdict), and under
 //!                      `seed_diagnosis` the full diagnosis of the source's model (candidates)
-//! OUT/plots/*.svg      indices and onset fits, shear rate, c profiles DEM vs model
+//! OUT/model_source.csv the source's model against the DEM profiles, and its residuals
+//! OUT/model_final.csv  the same for the final model (with the effects the diagnosis added);
+//!                      columns t_s, y_m, c, c_err, c_model, residual, ... (fitting::export)
+//! OUT/plots/*.svg      indices and onset fits, shear rate; c profiles DEM vs both models,
+//!                      the residual maps of both, the error history (fitting::plot)
 //! OUT/summary.json     the summary (flow, parameters, t_S three ways, DEM onsets, run facts;
 //! OUT/summary.txt      written by the framework)
 //! ```
@@ -209,13 +213,7 @@ fn index_plot(samples: &[Sample], name: &str, f: fn(&Sample) -> f64, o: &Option<
     }
 }
 
-fn write_plots(
-    out: &Path,
-    s: &[Sample],
-    dataset: &fitting::Dataset,
-    a: Option<&Analysis>,
-    model_c: Option<&[Vec<f64>]>,
-) -> Result<(), ChuteError> {
+fn write_plots(out: &Path, s: &[Sample], a: Option<&Analysis>) -> Result<(), ChuteError> {
     let dir = out.join("plots");
     std::fs::create_dir_all(&dir).map_err(|source| ChuteError::Write {
         path: dir.clone(),
@@ -259,50 +257,6 @@ fn write_plots(
     ];
     for (name, p) in plots {
         write(&dir.join(name), p.svg().as_bytes())?;
-    }
-    // concentration profiles at up to five times
-    if let Ok(pr) = dataset.profiles() {
-        let nt = pr.times.len();
-        let picks: Vec<usize> = if nt <= 5 {
-            (0..nt).collect()
-        } else {
-            (0..5).map(|k| k * (nt - 1) / 4).collect()
-        };
-        let mut series = Vec::new();
-        for (k, &i) in picks.iter().enumerate() {
-            series.push(Series {
-                label: format!("DEM t = {:.1} s", pr.times[i]),
-                points: pr.c[i].iter().zip(&pr.y).map(|(c, y)| (*c, *y)).collect(),
-                colour: colour(k),
-                dashed: false,
-                markers: true,
-            });
-            if let Some(m) = model_c
-                && i > 0
-                && i - 1 < m.len()
-            {
-                series.push(Series {
-                    label: "model".into(),
-                    points: m[i - 1]
-                        .iter()
-                        .zip(&pr.y)
-                        .filter(|(c, _)| c.is_finite())
-                        .map(|(c, y)| (*c, *y))
-                        .collect(),
-                    colour: colour(k),
-                    dashed: true,
-                    markers: false,
-                });
-            }
-        }
-        let p = Plot {
-            title: "small-species fraction c(y)".into(),
-            x_label: "c".into(),
-            y_label: "y above the base [m]".into(),
-            series,
-            vlines: Vec::new(),
-        };
-        write(&dir.join("profiles.svg"), p.svg().as_bytes())?;
     }
     Ok(())
 }
@@ -428,7 +382,6 @@ pub fn analyse_run(
         held_out_chi2_red: held,
     };
     let mut analysis = None;
-    let mut model_c: Option<Vec<Vec<f64>>> = None;
     if case.fit {
         let (a, auto) = analyse::analyse(&dataset, &samples, &first.binning, diagnose, &study)?;
         write(
@@ -447,21 +400,25 @@ pub fn analyse_run(
             .expect("json")
             .as_bytes(),
         )?;
-        // Model values on every bin (NaN where a bin was not compared).
-        let ff = auto.final_fit();
-        let nb = first.binning.bins;
-        model_c = Some(
-            ff.model
-                .iter()
-                .map(|row| {
-                    let mut v = vec![f64::NAN; nb];
-                    for (&k, &c) in ff.observed_bins.iter().zip(row) {
-                        v[k] = c;
-                    }
-                    v
-                })
-                .collect(),
-        );
+        // Data out: both models against the profiles, as CSV and as pictures.
+        let profiles = dataset.profiles()?;
+        fitting::export::write_model_csv(
+            &out.join("model_source.csv"),
+            &profiles,
+            &auto.history[0].base,
+        )?;
+        fitting::export::write_model_csv(
+            &out.join("model_final.csv"),
+            &profiles,
+            auto.final_fit(),
+        )?;
+        fitting::plot::write_plots_named(
+            &out.join("plots"),
+            &profiles,
+            dataset.height,
+            &auto,
+            "source's model",
+        )?;
         analysis = Some(a);
     }
     let mut replica_facts = None;
@@ -476,13 +433,7 @@ pub fn analyse_run(
         )?;
         replica_facts = Some(ReplicaFacts::of(&r));
     }
-    write_plots(
-        out,
-        &samples,
-        &dataset,
-        analysis.as_ref(),
-        model_c.as_deref(),
-    )?;
+    write_plots(out, &samples, analysis.as_ref())?;
     let run = RunFacts {
         case: case.name.clone(),
         flowing: case.flowing_count(),
