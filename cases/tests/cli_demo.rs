@@ -89,7 +89,9 @@ fn run_writes_the_whole_output_folder_and_a_json_summary() {
     assert_eq!(v["run"]["case"], "tiny");
     assert_eq!(v["run"]["complete"], true);
     let a = &v["analysis"];
-    assert!(a["seed_params"][0]["name"] == "beta" && a["seed_params"][0]["value"].is_f64());
+    assert!(
+        a["seed_params"]["beta"]["name"] == "beta" && a["seed_params"]["beta"]["value"].is_f64()
+    );
     assert!(a["gbar"].as_f64().unwrap() > 0.0);
     assert!(a["dem_onset"]["is"].is_object(), "{a}");
     for f in [
@@ -107,9 +109,32 @@ fn run_writes_the_whole_output_folder_and_a_json_summary() {
         "vtk/particles_000000.vtp",
         "plots/is.svg",
         "plots/profiles.svg",
+        "plots/residuals.svg",
+        "plots/history.svg",
+        "model_source.csv",
+        "model_final.csv",
     ] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
+    // Data out: both models against the DEM profiles, units in the column names; the
+    // source's model is the one fit.json holds.
+    let fit_json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
+    let src = std::fs::read_to_string(out.join("model_source.csv")).unwrap();
+    let mut lines = src.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        fitting::export::MODEL_CSV_HEADER,
+        "model_source.csv"
+    );
+    let z2: f64 = lines
+        .map(|l| l.split(',').nth(6).unwrap().parse::<f64>().unwrap().powi(2))
+        .sum();
+    let chi2 = fit_json["chi2"].as_f64().unwrap();
+    assert!((z2 - chi2).abs() < 1e-6 * chi2, "{z2} vs {chi2}");
+    assert!(a["seed_params"]["beta"]["unit"] == "1", "{a}");
+    let pictures = std::fs::read_to_string(out.join("plots/profiles.svg")).unwrap();
+    assert!(pictures.contains("source's model `"), "profiles.svg");
     // the dataset written is a valid `fitting` dataset of 1 + 4 times x 6 bins
     let ds = fitting::Dataset::load(&out.join("dataset")).unwrap();
     let pr = ds.profiles().unwrap();

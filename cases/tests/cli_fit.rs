@@ -179,3 +179,106 @@ fn errors_name_the_file_and_usage_errors_exit_2() {
     assert_eq!(rc, 2);
     assert!(err.contains("unknown effect `nonsense`"), "{err}");
 }
+
+/// The rows of a model CSV as (header, numeric columns, model name).
+fn model_rows(path: &Path) -> (String, Vec<Vec<f64>>, Vec<String>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().to_string();
+    let (mut num, mut names) = (Vec::new(), Vec::new());
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        num.push(f[..7].iter().map(|x| x.parse::<f64>().unwrap()).collect());
+        names.push(f[7].to_string());
+    }
+    (header, num, names)
+}
+
+#[test]
+fn out_folders_hold_the_json_the_model_csvs_and_the_pictures() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = data("shared-saturation");
+    // segflow fit --out: fit.json (the --json document), model_fit.csv, two pictures.
+    let fit_dir = dir.path().join("fit");
+    let v = json(&[
+        "fit",
+        ds.to_str().unwrap(),
+        "--effects",
+        "saturation",
+        "--json",
+        "--quiet",
+        "--out",
+        fit_dir.to_str().unwrap(),
+    ]);
+    let saved: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(fit_dir.join("fit.json")).unwrap()).unwrap();
+    assert_eq!(saved, v);
+    // Parameters in the one shape: by name, each with name, value, std_err, ci95, unit.
+    let beta = &v["params"]["beta"];
+    assert_eq!(beta["name"], "beta");
+    assert_eq!(beta["unit"], "1");
+    assert!(beta["value"].is_f64() && beta["std_err"].is_f64() && beta["ci95"].is_array());
+    let (header, rows, names) = model_rows(&fit_dir.join("model_fit.csv"));
+    assert_eq!(
+        header,
+        "t_s,y_m,c,c_err,c_model,residual,residual_over_c_err,model"
+    );
+    assert_eq!(rows.len() as u64, v["n_points"].as_u64().unwrap());
+    assert!(names.iter().all(|n| n == "saturation"));
+    let chi2: f64 = rows.iter().map(|r| r[6] * r[6]).sum();
+    let want = v["chi2"].as_f64().unwrap();
+    assert!((chi2 - want).abs() < 1e-6 * want, "{chi2} vs {want}");
+    for f in ["plots/profiles.svg", "plots/residuals.svg"] {
+        assert!(fit_dir.join(f).is_file(), "missing {f}");
+    }
+
+    // segflow diagnose --auto --out: the start and the final model, both named.
+    let diag_dir = dir.path().join("diag");
+    let v = json(&[
+        "diagnose",
+        ds.to_str().unwrap(),
+        "--auto",
+        "--json",
+        "--quiet",
+        "--out",
+        diag_dir.to_str().unwrap(),
+    ]);
+    let saved: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(diag_dir.join("diagnosis.json")).unwrap()).unwrap();
+    assert_eq!(saved, v);
+    let (_, start, start_names) = model_rows(&diag_dir.join("model_start.csv"));
+    let (_, fin, fin_names) = model_rows(&diag_dir.join("model_final.csv"));
+    assert!(start_names.iter().all(|n| n == "linear"));
+    let final_name = v["final"]["effects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e.as_str().unwrap())
+        .collect::<Vec<_>>()
+        .join("+");
+    assert!(fin_names.iter().all(|n| *n == final_name));
+    // Same data, different models: the final one fits better.
+    let ss = |r: &[Vec<f64>]| r.iter().map(|x| x[6] * x[6]).sum::<f64>();
+    assert!(ss(&fin) < ss(&start) / 10.0);
+    for f in [
+        "plots/profiles.svg",
+        "plots/residuals.svg",
+        "plots/residuals_start.svg",
+        "plots/history.svg",
+    ] {
+        assert!(diag_dir.join(f).is_file(), "missing {f}");
+    }
+    let profiles = std::fs::read_to_string(diag_dir.join("plots/profiles.svg")).unwrap();
+    assert!(
+        profiles.contains(">start model `linear`</text>")
+            && profiles.contains(&format!(
+                ">final model `{}`</text>",
+                final_name.replace('+', " + ")
+            )),
+        "legend names both models"
+    );
+    // The folder is one `segflow report` reads.
+    let (rc, _, err) = segflow(&["report", diag_dir.to_str().unwrap()]);
+    assert_eq!(rc, 0, "{err}");
+    assert!(diag_dir.join("report.html").is_file());
+}

@@ -90,13 +90,14 @@ fn report_of_a_diagnosis_folder_renders_in_chromium_with_every_section() {
         "plots/history.svg",
         "plots/profiles.svg",
         "plots/residuals.svg",
+        "plots/residuals_start.svg",
     ] {
         assert!(html.contains(&format!("<figcaption>{picture}</figcaption>")));
     }
     assert_eq!(
         html.matches("<svg").count(),
-        4,
-        "three pictures and the history bars"
+        5,
+        "four pictures and the history bars"
     );
 
     let Some(browser) = chromium() else {
@@ -129,7 +130,7 @@ fn report_of_a_diagnosis_folder_renders_in_chromium_with_every_section() {
     // The page's own check ran in the browser and found every section and a size for every
     // inline picture.
     assert!(
-        dom.contains("rendered: 6 sections, 4 inline pictures, 0 empty"),
+        dom.contains("rendered: 6 sections, 5 inline pictures, 0 empty"),
         "render check: {}",
         dom.lines()
             .find(|l| l.contains("render-check"))

@@ -306,8 +306,9 @@ pub struct ModelCurve<'a> {
 /// At most this many panels in [`profiles_svg`] (times picked evenly, the last included).
 pub const MAX_PANELS: usize = 8;
 
-/// The fitted-time indices (into `fit.model`, i.e. `profiles.times[i + 1]`) of the panels.
-fn panel_times(n: usize) -> Vec<usize> {
+/// The fitted-time indices (into `fit.model`, i.e. `profiles.times[i + 1]`) of the panels
+/// of [`profiles_svg`] for `n` fitted times.
+pub fn panel_times(n: usize) -> Vec<usize> {
     if n <= MAX_PANELS {
         (0..n).collect()
     } else {
