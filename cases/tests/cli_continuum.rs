@@ -114,7 +114,7 @@ fn solve_writes_profiles_and_the_chute_field() {
     assert!(v["L_crit_model"].as_f64().unwrap() > 0.0);
     let csv = std::fs::read_to_string(dir.path().join("m.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().collect();
-    assert_eq!(rows[0], "t,y,c");
+    assert_eq!(rows[0], "t_s,y_m,c");
     assert_eq!(rows.len(), 1 + 13 * 20);
     // Mass is conserved at every output time.
     for k in 0..13 {
@@ -126,7 +126,7 @@ fn solve_writes_profiles_and_the_chute_field() {
         assert!((mean - 0.6).abs() < 1e-9, "t index {k}: {mean}");
     }
     let chute = std::fs::read_to_string(dir.path().join("m.chute.csv")).unwrap();
-    assert!(chute.starts_with("x,y,c\n"));
+    assert!(chute.starts_with("x_m,y_m,c\n"));
     assert_eq!(chute.lines().count(), 1 + 11 * 20);
     // Explicit --out.
     let other = dir.path().join("other.csv");

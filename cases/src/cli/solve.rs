@@ -30,9 +30,10 @@
 //! fraction = 0.9             # L_crit: measure reaches this fraction of its developed value
 //! ```
 //!
-//! Writes `c(y, t)` as CSV (`t,y,c`, bin averages) to `--out` (default: the model file with
-//! extension `.csv`), and with a `[chute]` section the field `c(x, y)` (`x,y,c`) to
-//! `--chute-out` (default `<model>.chute.csv`). Files are written atomically.
+//! Writes `c(y, t)` as CSV (`t_s,y_m,c`, bin averages; units in the column names) to `--out`
+//! (default: the model file with extension `.csv`), and with a `[chute]` section the field
+//! `c(x, y)` (`x_m,y_m,c`) to `--chute-out` (default `<model>.chute.csv`). Files are written
+//! atomically.
 
 use super::UsageError;
 use super::output::{print_json, table};
@@ -594,7 +595,8 @@ pub struct SolveSummary {
 }
 
 fn csv_long(label: &str, xs: &[f64], ys: &[f64], c: &[Vec<f64>]) -> String {
-    let mut s = format!("{label},y,c\n");
+    // Units in the column names: `t_s` [s] or `x_m` [m], `y_m` [m], `c` dimensionless.
+    let mut s = format!("{label},y_m,c\n");
     for (x, row) in xs.iter().zip(c) {
         for (y, v) in ys.iter().zip(row) {
             s.push_str(&format!("{x},{y},{v:.10e}\n"));
@@ -643,7 +645,7 @@ pub fn run(args: SolveArgs) -> anyhow::Result<()> {
         .with_context(|| format!("solving {}", args.model.display()))?;
     write_atomic(
         &out,
-        csv_long("t", &r.times, &r.problem.flow.y, &sol.c).as_bytes(),
+        csv_long("t_s", &r.times, &r.problem.flow.y, &sol.c).as_bytes(),
     )
     .with_context(|| format!("writing {}", out.display()))?;
     let mut chute_output = None;
@@ -656,7 +658,7 @@ pub fn run(args: SolveArgs) -> anyhow::Result<()> {
         let path = chute_path
             .clone()
             .expect("a chute section has an output path");
-        write_atomic(&path, csv_long("x", xs, &cs.y, &cs.c).as_bytes())
+        write_atomic(&path, csv_long("x_m", xs, &cs.y, &cs.c).as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
         chute_output = Some(path.display().to_string());
         l_crit = Some(lc.length);
