@@ -111,7 +111,11 @@ def test_diagnose_auto_finds_the_missing_effect(tmp_path):
         "history.svg",
         "profiles.svg",
         "residuals.svg",
+        "residuals_start.svg",
     ]
+    # parameters in the one shape of every JSON file: by name, with name and unit
+    beta = d["final"]["params"]["beta"]
+    assert beta["name"] == "beta" and beta["unit"] == "1"
     one = segflow.diagnose(ASYM)
     assert one["verdict"] == "add"
     assert one["suggested"] == "asymmetric"
