@@ -143,7 +143,7 @@ fn solve_writes_profiles_and_the_chute_field() {
     assert!(
         std::fs::read_to_string(&other)
             .unwrap()
-            .starts_with("t,y,c\n")
+            .starts_with("t_s,y_m,c\n")
     );
 }
 
