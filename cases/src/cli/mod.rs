@@ -14,6 +14,7 @@ use std::process::ExitCode;
 pub mod bench;
 pub mod case;
 pub mod coarse_grain;
+mod dataout;
 pub mod demo;
 pub mod diagnose;
 pub mod discover;
