@@ -8,8 +8,9 @@
 //! ```text
 //! dataset/dataset.toml   depth profiles c, vx, gamma_dot, phi, T at every profile interval
 //! dataset/profiles.csv
-//! indices.csv            t, IS, RSD, 1 - M_L per sample
-//! shear.csv              t, depth-averaged shear rate, mean and surface velocity per sample
+//! indices.csv            t_s, IS, RSD, 1 - M_L per sample (dimensionless indices)
+//! shear.csv              t_s, depth-averaged shear rate (1/s), mean and surface velocity
+//!                        (m/s), fraction of the flowing volume in range, per sample
 //! vtk/particles_*.vtp    particle snapshots for ParaView, and vtk/particles.pvd
 //! width_study/wW/        the width study's datasets (with `output.width_study`)
 //! ```

@@ -398,7 +398,7 @@ pub fn dataset(case: &ChuteCase, binning: &Binning, rows: &[RowRec]) -> fitting:
 
 /// The time series as CSV text (`indices.csv`).
 pub fn indices_csv(samples: &[Sample]) -> String {
-    let mut s = String::from("t,IS,RSD,one_minus_lacey\n");
+    let mut s = String::from("t_s,IS,RSD,one_minus_lacey\n");
     for x in samples {
         s.push_str(&format!(
             "{},{},{},{}\n",
@@ -410,7 +410,7 @@ pub fn indices_csv(samples: &[Sample]) -> String {
 
 /// The shear-rate series as CSV text (`shear.csv`).
 pub fn shear_csv(samples: &[Sample]) -> String {
-    let mut s = String::from("t,gamma_dot,u_mean,u_surface,volume_in_range\n");
+    let mut s = String::from("t_s,gamma_dot_1_per_s,u_mean_m_per_s,u_surface_m_per_s,volume_in_range\n");
     for x in samples {
         s.push_str(&format!(
             "{},{},{},{},{}\n",
