@@ -282,3 +282,47 @@ fn out_folders_hold_the_json_the_model_csvs_and_the_pictures() {
     assert_eq!(rc, 0, "{err}");
     assert!(diag_dir.join("report.html").is_file());
 }
+
+#[test]
+fn diagnose_replicas_out_writes_the_document_and_every_realisations_models() {
+    let d = tempfile::tempdir().unwrap();
+    let a = data("shared-control");
+    let b = d.path().join("second");
+    std::fs::create_dir_all(&b).unwrap();
+    for f in ["dataset.toml", "profiles.csv"] {
+        std::fs::copy(a.join(f), b.join(f)).unwrap();
+    }
+    let out = d.path().join("out");
+    let v = json(&[
+        "diagnose",
+        a.to_str().unwrap(),
+        "--replica",
+        b.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--json",
+    ]);
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("diagnosis.json")).unwrap())
+            .unwrap();
+    assert_eq!(written, v, "diagnosis.json is the document --json prints");
+    let rows = |p: &Path| std::fs::read_to_string(p).unwrap();
+    for k in 0..2 {
+        for m in ["model_start.csv", "model_final.csv", "model_consensus.csv"] {
+            let text = rows(&out.join(format!("replica_{k}")).join(m));
+            let mut lines = text.lines();
+            assert_eq!(
+                lines.next(),
+                Some("t_s,y_m,c,c_err,c_model,residual,residual_over_c_err,model"),
+                "replica_{k}/{m}"
+            );
+            assert!(lines.count() > 10, "replica_{k}/{m}: {text:.300}");
+        }
+    }
+    // the two realisations are the same data, so their consensus files are equal
+    assert_eq!(
+        rows(&out.join("replica_0/model_consensus.csv")),
+        rows(&out.join("replica_1/model_consensus.csv"))
+    );
+}

@@ -82,7 +82,8 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<()> {
             .chain(args.replicas.iter().map(|p| p.as_path()))
             .collect();
         super::replicas::check_same_case(&paths, &all)?;
-        return super::replicas::run(&all, &model, &opts, args.json).with_context(ctx);
+        return super::replicas::run(&all, &model, &opts, args.json, args.out.as_deref())
+            .with_context(ctx);
     }
     if args.auto {
         let auto = fitting::diagnose_auto(&ds, &model, &opts).with_context(ctx)?;

@@ -4,6 +4,7 @@
 //! parameters across the realisations.
 
 use super::output::{print_json, table};
+use anyhow::Context;
 use fitting::{Dataset, DiagnoseOptions, ReplicaDiagnosis};
 
 /// The held-out check of the stated errors ([`crate::chute::replicas::held_out_chi2`]) where
@@ -185,20 +186,53 @@ fn opt(x: Option<f64>) -> String {
     x.map(|v| format!("{v:.2}")).unwrap_or_else(|| "-".into())
 }
 
-/// Runs the replica diagnosis and prints it (JSON with `json`).
+/// The folder of `segflow diagnose --replica ... --out DIR`: `diagnosis.json` (the document
+/// `--json` prints) and, per realisation K (in the order given), `replica_K/model_start.csv`,
+/// `replica_K/model_final.csv` (its own `--auto` diagnosis) and
+/// `replica_K/model_consensus.csv` (the consensus model fitted to it), in the columns of
+/// [`fitting::export`].
+fn write_out(
+    dir: &std::path::Path,
+    datasets: &[Dataset],
+    r: &ReplicaDiagnosis,
+    json: &serde_json::Value,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating folder {}", dir.display()))?;
+    super::dataout::write_json(&dir.join("diagnosis.json"), json)?;
+    for (k, ds) in datasets.iter().enumerate() {
+        let sub = dir.join(format!("replica_{k}"));
+        std::fs::create_dir_all(&sub)
+            .with_context(|| format!("creating folder {}", sub.display()))?;
+        let profiles = ds.profiles()?;
+        let run = &r.runs[k];
+        super::dataout::write_model(&sub, "model_start.csv", &profiles, &run.history[0].base)?;
+        super::dataout::write_model(&sub, "model_final.csv", &profiles, run.final_fit())?;
+        if let Some(f) = r.fits.get(k) {
+            super::dataout::write_model(&sub, "model_consensus.csv", &profiles, f)?;
+        }
+    }
+    Ok(())
+}
+
+/// Runs the replica diagnosis and prints it (JSON with `json`); with `out`, writes the
+/// folder of [`write_out`] too.
 pub(crate) fn run(
     datasets: &[Dataset],
     model: &continuum::Model,
     opts: &DiagnoseOptions,
     json: bool,
+    out: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
     let r = fitting::diagnose_replicas(datasets, model, opts)?;
     let held = held_out(datasets);
     let on = onsets(datasets, &r, opts)?;
+    let mut v = r.to_json();
+    v["held_out_mean_z2"] = serde_json::to_value(&held).unwrap_or_default();
+    v["onsets"] = serde_json::to_value(&on).unwrap_or_default();
+    if let Some(dir) = out {
+        write_out(dir, datasets, &r, &v)?;
+    }
     if json {
-        let mut v = r.to_json();
-        v["held_out_mean_z2"] = serde_json::to_value(&held).unwrap_or_default();
-        v["onsets"] = serde_json::to_value(&on).unwrap_or_default();
         return print_json(&v);
     }
     print!("{}", report(&r));
