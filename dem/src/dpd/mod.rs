@@ -5,7 +5,7 @@
 //! repulsion `a_ij` per pair of bead types; charged beads also feel a screened Coulomb force
 //! ([`coulomb`]). The random numbers come from a counter-based stream keyed by the pair and the
 //! step ([`random`]); the beads are advanced with the Groot-Warren modified velocity Verlet
-//! ([`integrate`]). Every bead sums its own pair forces in a fixed order (ascending cell,
+//! ([`integrate`]); [`checkpoint`] stores and restores the full state bitwise. Every bead sums its own pair forces in a fixed order (ascending cell,
 //! ascending bead index), so results are bitwise identical for any number of rayon threads.
 //!
 //! Units are the DPD ones: length `r_c`, mass of a bead, energy `k_B T` of the target (which
@@ -24,6 +24,7 @@
 //! ```
 
 pub mod cells;
+pub mod checkpoint;
 pub mod coulomb;
 pub mod forces;
 pub mod integrate;
@@ -101,6 +102,14 @@ pub enum DpdError {
         to: u64,
         /// The time step.
         dt: f64,
+    },
+    /// A checkpoint cannot be read.
+    #[error("DPD checkpoint {path}: {reason}")]
+    Checkpoint {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong.
+        reason: String,
     },
     /// A position, velocity or force became NaN or infinite.
     #[error("bead {bead} has a non-finite {quantity} at step {step}")]

@@ -384,6 +384,7 @@ impl DpdBuilder {
             guard_sum: 0.0,
             guard_count: 0,
             guard_windows: 0,
+            max_density: self.max_density,
         };
         sys.compute_forces()?;
         Ok(sys)
@@ -414,30 +415,31 @@ fn maxwell(n: usize, kt: f64, seed: u64) -> Vec<Vector3<f64>> {
 /// A DPD system in a fully periodic box.
 #[derive(Debug, Clone)]
 pub struct DpdSystem {
-    lengths: Vector3<f64>,
-    nt: usize,
-    a: Vec<f64>,
-    thermostat: Thermostat,
-    kt: f64,
-    dt: f64,
-    lambda: f64,
-    seed: u64,
-    ty: Vec<usize>,
-    charge: Vec<f64>,
-    charged: Vec<usize>,
-    coulomb: Option<(Coulomb, f64)>,
-    pos: Vec<Vector3<f64>>,
-    vel: Vec<Vector3<f64>>,
-    vel_pred: Vec<Vector3<f64>>,
-    force: Vec<Vector3<f64>>,
-    cells: CellList,
-    step: u64,
-    virial: f64,
-    energy: f64,
-    guard: Option<TemperatureGuard>,
-    guard_sum: f64,
-    guard_count: u64,
-    guard_windows: u64,
+    pub(super) lengths: Vector3<f64>,
+    pub(super) nt: usize,
+    pub(super) a: Vec<f64>,
+    pub(super) thermostat: Thermostat,
+    pub(super) kt: f64,
+    pub(super) dt: f64,
+    pub(super) lambda: f64,
+    pub(super) seed: u64,
+    pub(super) ty: Vec<usize>,
+    pub(super) charge: Vec<f64>,
+    pub(super) charged: Vec<usize>,
+    pub(super) coulomb: Option<(Coulomb, f64)>,
+    pub(super) pos: Vec<Vector3<f64>>,
+    pub(super) vel: Vec<Vector3<f64>>,
+    pub(super) vel_pred: Vec<Vector3<f64>>,
+    pub(super) force: Vec<Vector3<f64>>,
+    pub(super) cells: CellList,
+    pub(super) step: u64,
+    pub(super) virial: f64,
+    pub(super) energy: f64,
+    pub(super) guard: Option<TemperatureGuard>,
+    pub(super) guard_sum: f64,
+    pub(super) guard_count: u64,
+    pub(super) guard_windows: u64,
+    pub(super) max_density: f64,
 }
 
 impl DpdSystem {
@@ -583,6 +585,11 @@ impl DpdSystem {
     /// Steps done.
     pub fn steps(&self) -> u64 {
         self.step
+    }
+
+    /// Simulated time `steps x dt` (DPD time units).
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
     }
 
     /// Time step.
