@@ -1,4 +1,4 @@
-//! The one checkpoint file of a run (`checkpoint.bin`): the DEM state of the realisation in
+//! The one checkpoint file of a run (`checkpoint.bin`): the engine state of the realisation in
 //! progress and the recorder state of every realisation, under one checksum and one format
 //! version.
 //!
@@ -17,11 +17,11 @@
 //! Floats of the JSON part are stored as bit patterns (`"f:<hex>"`), so a resumed run
 //! continues from exactly the saved values. The layout fingerprint is a hash of the field
 //! names and value kinds of the whole JSON part (from [`System::layout_sample`]) and of the
-//! engine's checkpoint version: every system has a test that its fingerprint is the one
+//! engine's checkpoint tag and version (`dem:1` for the DEM engine): every system has a test that its fingerprint is the one
 //! recorded for its `CHECKPOINT_VERSION`, so a change of layout without a new version fails
 //! the suite.
 
-use super::System;
+use super::{Engine, System};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -117,7 +117,12 @@ pub fn layout_fingerprint<S: System>() -> u64 {
         current: Some((r, clock)),
     };
     let v = serde_json::to_value(&saved).expect("recorder serialises");
-    let text = format!("dem:{};{}", dem::checkpoint::CHECKPOINT_VERSION, shape(&v));
+    let text = format!(
+        "{}:{};{}",
+        <S::Engine as Engine>::CHECKPOINT_TAG,
+        <S::Engine as Engine>::CHECKPOINT_VERSION,
+        shape(&v)
+    );
     fnv1a(text.as_bytes())
 }
 
@@ -136,12 +141,12 @@ pub struct CheckpointError {
 pub fn write<S: System>(
     path: &Path,
     saved: &impl Serialize,
-    dem: Option<&dem::System>,
+    engine: Option<&S::Engine>,
 ) -> std::io::Result<()> {
     let mut value = serde_json::to_value(saved).expect("recorder state serialises");
     exact_floats(&mut value, true);
     let json = serde_json::to_vec(&value).expect("recorder state serialises");
-    let dem = dem.map(|s| s.checkpoint_bytes()).unwrap_or_default();
+    let dem = engine.map(|s| s.checkpoint_bytes()).unwrap_or_default();
     let mut body = Vec::with_capacity(8 + json.len() + dem.len());
     body.extend_from_slice(&(json.len() as u64).to_le_bytes());
     body.extend_from_slice(&json);
@@ -158,7 +163,7 @@ pub fn write<S: System>(
 /// Reads and checks a checkpoint: magic, version, layout, checksum, then the parts.
 pub fn read<S: System>(
     path: &Path,
-) -> Result<(Saved<S::Recorder>, Option<dem::System>), CheckpointError> {
+) -> Result<(Saved<S::Recorder>, Option<S::Engine>), CheckpointError> {
     let bad = |reason: String| CheckpointError {
         path: path.to_path_buf(),
         reason,
@@ -219,7 +224,7 @@ pub fn read<S: System>(
     let sys = if dem_bytes.is_empty() {
         None
     } else {
-        Some(dem::System::from_checkpoint_bytes(dem_bytes, path).map_err(|e| bad(e.to_string()))?)
+        Some(S::Engine::from_checkpoint_bytes(dem_bytes, path).map_err(|e| bad(e.to_string()))?)
     };
     if saved.current.is_some() != sys.is_some() {
         return Err(bad(

@@ -4,7 +4,9 @@
 //! and the vibrating ratchet, in [`crate::systems`]) is a type that implements [`System`]: how its case file is
 //! parsed and validated, how the DEM system is built, what is recorded at each sample (a
 //! system may change the DEM system between samples: remove particles, move walls), what
-//! is written as the run goes and what the analysis at the end gives. Everything else is
+//! is written as the run goes and what the analysis at the end gives. The engine is the
+//! system's choice ([`System::Engine`], see [`engine`]): the DEM engine for the granular
+//! systems, the DPD engine for the droplet. Everything else is
 //! the framework's, once for all systems:
 //!
 //! - the versioned TOML case file with file/line/field errors ([`casefile`]): `version` and
@@ -14,8 +16,8 @@
 //! - the output folder: refuse earlier results unless `--force`/`--resume`, work in a
 //!   sibling folder renamed into place at the end, a lock file ([`outdir`]);
 //! - the progress display ([`progress`]);
-//! - the run loop over realisations and samples, checkpoints (DEM state and recorders, one
-//!   checksum, one format version, the recorder checked against the DEM clock) and
+//! - the run loop over realisations and samples, checkpoints (engine state and recorders, one
+//!   checksum, one format version, the recorder checked against the engine clock) and
 //!   `--resume` ([`run`], [`checkpoint`]);
 //! - the summary files `summary.json` and `summary.txt` (written atomically);
 //! - `--set KEY=VALUE` edits of the case file ([`overrides`]) and sweeps over one field
@@ -26,6 +28,7 @@
 pub mod budget;
 pub mod casefile;
 pub mod checkpoint;
+pub mod engine;
 pub mod outdir;
 pub mod overrides;
 pub mod progress;
@@ -35,6 +38,7 @@ pub mod sweep;
 pub use budget::Sizes;
 pub use casefile::{CaseError, Fields};
 pub use checkpoint::layout_fingerprint;
+pub use engine::Engine;
 pub use outdir::{FolderError, Mode};
 pub use run::{Outcome, RunError, RunOptions, run};
 pub use sweep::{SweepOptions, SweepOutcome, SweepPoint, sweep};
@@ -88,6 +92,9 @@ pub trait System: Sized + 'static {
     /// checkpoints fall between batches of whole realisations and hold no DEM state).
     const PARALLEL: bool = false;
 
+    /// The engine a realisation runs on ([`dem::System`] for the DEM systems,
+    /// [`dem::dpd::DpdSystem`] for the DPD droplet).
+    type Engine: Engine;
     /// The resolved, validated case.
     type Case: Serialize + Clone + Send + Sync;
     /// What is recorded of one realisation (checkpointed as JSON).
@@ -103,22 +110,22 @@ pub trait System: Sized + 'static {
     fn name(case: &Self::Case) -> &str;
     /// The size of the run from the case alone, before anything is allocated.
     fn sizes(case: &Self::Case) -> Sizes;
-    /// Builds the DEM system of a realisation and its empty recorder; `earlier` holds the
+    /// Builds the engine (DEM or DPD system) of a realisation and its empty recorder; `earlier` holds the
     /// recorders of the realisations before it; `progress` takes short messages.
     fn build(
         case: &Self::Case,
         ctx: &Ctx<'_>,
         earlier: &[Self::Recorder],
         progress: &mut dyn FnMut(&str),
-    ) -> Result<(dem::System, Self::Recorder), Self::Error>;
+    ) -> Result<(Self::Engine, Self::Recorder), Self::Error>;
     /// The sampling of a realisation (called after build and after a resume).
-    fn schedule(case: &Self::Case, sys: &dem::System) -> Result<Schedule, Self::Error>;
+    fn schedule(case: &Self::Case, sys: &Self::Engine) -> Result<Schedule, Self::Error>;
     /// Restores what a recorder does not checkpoint (called after build and after resume,
     /// before the first steps).
     fn begin(
         _case: &Self::Case,
         _rec: &mut Self::Recorder,
-        _sys: &dem::System,
+        _sys: &Self::Engine,
     ) -> Result<(), Self::Error> {
         Ok(())
     }
@@ -126,7 +133,7 @@ pub trait System: Sized + 'static {
     fn sample(
         case: &Self::Case,
         rec: &mut Self::Recorder,
-        sys: &mut dem::System,
+        sys: &mut Self::Engine,
         ctx: &Ctx<'_>,
     ) -> Result<Control, Self::Error>;
     /// The simulated time of the last sample the recorder holds (checked against the
@@ -142,7 +149,7 @@ pub trait System: Sized + 'static {
     fn finish(
         _case: &Self::Case,
         _rec: &mut Self::Recorder,
-        _sys: &dem::System,
+        _sys: &Self::Engine,
     ) -> Result<(), Self::Error> {
         Ok(())
     }

@@ -3,7 +3,7 @@
 //!
 //! Sequential realisations (the chute's replicas) run one after the other; realisation `k`
 //! of several writes into `replica_K/`. A checkpoint holds the recorders of the finished
-//! realisations and the DEM state and recorder of the one in progress; it is written every
+//! realisations and the engine state and recorder of the one in progress; it is written every
 //! `checkpoint_every` samples (where the system says it can be) and at the end of every
 //! realisation. Parallel realisations ([`System::PARALLEL`], the peg trials) run in batches
 //! on the thread pool, each to its end; the checkpoint after each batch holds the finished
@@ -14,7 +14,7 @@ use super::casefile::CaseError;
 use super::checkpoint::{self, Clock};
 use super::outdir::{CHECKPOINT_FILE, FolderError, Mode, RunDir};
 use super::progress::Progress;
-use super::{Control, Ctx, System};
+use super::{Control, Ctx, Engine, System};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -47,14 +47,18 @@ pub enum RunError {
     #[error(transparent)]
     TooLarge(#[from] TooLarge),
     /// The engine failed.
-    #[error("DEM engine at t = {time:.4} s (realisation {realisation}): {source}")]
-    Dem {
+    #[error("{engine} engine at t = {time:.4} {unit} (realisation {realisation}): {source}")]
+    Engine {
+        /// The engine ([`Engine::LABEL`]: `DEM`, `DPD`).
+        engine: &'static str,
         /// Realisation.
         realisation: usize,
-        /// Simulated time [s].
+        /// Simulated time.
         time: f64,
+        /// Its unit ([`Engine::TIME_UNIT`]).
+        unit: &'static str,
         /// The engine's error.
-        source: dem::DemError,
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// Writing a file failed.
     #[error("writing {path}: {source}")]
@@ -125,7 +129,7 @@ fn write_ckp<S: System>(
     work: &Path,
     case_json: &str,
     finished: &[S::Recorder],
-    current: Option<(&S::Recorder, Clock, &dem::System)>,
+    current: Option<(&S::Recorder, Clock, &S::Engine)>,
 ) -> Result<(), RunError> {
     let path = work.join(CHECKPOINT_FILE);
     let saved = SavedRef {
@@ -138,7 +142,17 @@ fn write_ckp<S: System>(
         .map_err(|source| RunError::Write { path, source })
 }
 
-fn clock_of(sys: &dem::System, start_step: u64, samples: u64) -> Clock {
+fn engine_err<E: Engine>(realisation: usize, sys: &E, source: E::Error) -> RunError {
+    RunError::Engine {
+        engine: E::LABEL,
+        realisation,
+        time: sys.time(),
+        unit: E::TIME_UNIT,
+        source: Box::new(source),
+    }
+}
+
+fn clock_of<E: Engine>(sys: &E, start_step: u64, samples: u64) -> Clock {
     Clock {
         step: sys.step_count(),
         time: sys.time(),
@@ -261,17 +275,18 @@ pub fn run<S: System>(
                     stopped = true;
                     break;
                 }
-                sys.run(sch.steps_per_sample, &mut [])
-                    .map_err(|source| RunError::Dem {
-                        realisation: k,
-                        time: sys.time(),
-                        source,
-                    })?;
+                sys.advance(sch.steps_per_sample)
+                    .map_err(|e| engine_err(k, &sys, e))?;
                 let ctl = S::sample(case, &mut rec, &mut sys, &ctx).map_err(sys_err)?;
                 clock = clock_of(&sys, clock.start_step, clock.samples + 1);
                 this_call += 1;
                 bar.inc(1, || {
-                    format!("realisation {}/{n}, t = {:.3} s", k + 1, sys.time())
+                    format!(
+                        "realisation {}/{n}, t = {:.3} {}",
+                        k + 1,
+                        sys.time(),
+                        <S::Engine as Engine>::TIME_UNIT
+                    )
                 });
                 if ctl == Control::Done {
                     break;
@@ -336,16 +351,17 @@ pub fn run<S: System>(
 fn check_clock<S: System>(
     rec: &S::Recorder,
     clock: Clock,
-    sys: &dem::System,
+    sys: &S::Engine,
     work: &Path,
 ) -> Result<(), RunError> {
     let bad = |reason: String| RunError::Resume {
         path: work.join(CHECKPOINT_FILE),
         reason,
     };
+    let u = <S::Engine as Engine>::TIME_UNIT;
     if sys.step_count() != clock.step || sys.time().to_bits() != clock.time.to_bits() {
         return Err(bad(format!(
-            "the engine state is at step {} (t = {} s), the recorder at step {} (t = {} s)",
+            "the engine state is at step {} (t = {} {u}), the recorder at step {} (t = {} {u})",
             sys.step_count(),
             sys.time(),
             clock.step,
@@ -357,7 +373,7 @@ fn check_clock<S: System>(
         && t.to_bits() != sys.time().to_bits()
     {
         return Err(bad(format!(
-            "the recorder's last sample is at t = {t} s, the engine at t = {} s",
+            "the recorder's last sample is at t = {t} {u}, the engine at t = {} {u}",
             sys.time()
         )));
     }
@@ -414,12 +430,8 @@ fn one_realisation<S: System>(
     let sch = S::schedule(case, &sys).map_err(sys_err)?;
     S::begin(case, &mut rec, &sys).map_err(sys_err)?;
     for _ in 0..sch.samples {
-        sys.run(sch.steps_per_sample, &mut [])
-            .map_err(|source| RunError::Dem {
-                realisation: k,
-                time: sys.time(),
-                source,
-            })?;
+        sys.advance(sch.steps_per_sample)
+            .map_err(|e| engine_err(k, &sys, e))?;
         if S::sample(case, &mut rec, &mut sys, &ctx).map_err(sys_err)? == Control::Done {
             break;
         }

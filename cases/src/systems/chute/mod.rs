@@ -107,6 +107,7 @@ impl framework::System for PeriodicChute {
     const NAME: &'static str = "periodic_chute";
     const CHECKPOINT_VERSION: u32 = 1;
     const LAYOUT_FINGERPRINT: u64 = 0x6edc6359c543199e;
+    type Engine = dem::System;
     type Case = ChuteCase;
     type Recorder = RecorderState;
     type Summary = PipelineOutput;

@@ -57,6 +57,7 @@ impl framework::System for Drum {
     const NAME: &'static str = "drum";
     const CHECKPOINT_VERSION: u32 = 1;
     const LAYOUT_FINGERPRINT: u64 = 0xc6022bf0e91f2854;
+    type Engine = dem::System;
     type Case = DrumCase;
     type Recorder = DrumRecorder;
     type Summary = DrumSummary;

@@ -69,6 +69,7 @@ impl framework::System for FiniteChute {
     const NAME: &'static str = NAME;
     const CHECKPOINT_VERSION: u32 = 1;
     const LAYOUT_FINGERPRINT: u64 = 0x069c_e793_06d2_64f2;
+    type Engine = dem::System;
     type Case = FiniteChuteCase;
     type Recorder = Recorder;
     type Summary = Summary;

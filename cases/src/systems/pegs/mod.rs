@@ -34,6 +34,7 @@ impl framework::System for PegSeparator {
     const CHECKPOINT_VERSION: u32 = 1;
     const LAYOUT_FINGERPRINT: u64 = 0xbcd4d3b76a486c8e;
     const PARALLEL: bool = true;
+    type Engine = dem::System;
     type Case = PegsRun;
     type Recorder = TrialRecorder;
     type Summary = PegsReport;

@@ -53,6 +53,7 @@ impl framework::System for Ratchet {
     const NAME: &'static str = "ratchet";
     const CHECKPOINT_VERSION: u32 = 1;
     const LAYOUT_FINGERPRINT: u64 = 0xd747b099d6f2402;
+    type Engine = dem::System;
     type Case = RatchetCase;
     type Recorder = RatchetRecorder;
     type Summary = RatchetSummary;
