@@ -3,6 +3,7 @@
 //! `system` key ([`SYSTEMS`], [`dispatch`]).
 
 pub mod chute;
+pub mod droplet;
 pub mod drum;
 pub mod finite_chute;
 
@@ -28,6 +29,10 @@ pub const SYSTEMS: &[(&str, &str)] = &[
         "ratchet",
         "vibrated sawtooth ratchet, horizontal separation of a binary mixture (section 5.2)",
     ),
+    (
+        "droplet",
+        "DPD droplet with charged stabilisers at the corners of a cube, its shape against time (appendix A)",
+    ),
 ];
 pub mod pegs;
 pub mod ratchet;
@@ -42,6 +47,8 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("drum", drum::DRUM_TOML),
     ("finite_chute", finite_chute::FINITE_CHUTE_TOML),
     ("ratchet", ratchet::RATCHET_TOML),
+    ("droplet", droplet::DROPLET_TOML),
+    ("droplet_reduced", droplet::DROPLET_REDUCED_TOML),
 ];
 
 /// Something done with one system type, chosen at run time by its name ([`dispatch`]): the
@@ -62,6 +69,7 @@ pub fn dispatch<V: Visit>(name: &str, v: V) -> Option<V::Output> {
         ratchet::Ratchet::NAME => v.visit::<ratchet::Ratchet>(),
         drum::Drum::NAME => v.visit::<drum::Drum>(),
         finite_chute::NAME => v.visit::<finite_chute::FiniteChute>(),
+        droplet::Droplet::NAME => v.visit::<droplet::Droplet>(),
         _ => return None,
     })
 }
