@@ -317,7 +317,10 @@ pub fn parse(text: &str, path: &Path) -> Result<DropletCase, CaseError> {
     let phi = droplet as f64 / total as f64;
     if phi > SPHERE_CYLINDER_FRACTION {
         warnings.push(format!(
-            "{}:{}: the droplet fills {:.1} % of the periodic box, above 4 pi/81 = 15.5 %: a              cylinder spanning the box has less interface than the sphere, so even an uncharged              droplet may elongate into one; give more `beads.solvent` (at least {}) to study the              stabilisers' effect alone",
+            "{}:{}: the droplet fills {:.1} % of the periodic box, above 4 pi/81 = 15.5 %: a \
+             cylinder spanning the box has less interface than the sphere, so even an uncharged \
+             droplet may elongate into one; give more `beads.solvent` (at least {}) to study the \
+             stabilisers' effect alone",
             path.display(),
             line_of(text, b.droplet.span().start),
             100.0 * phi,
