@@ -24,7 +24,6 @@ fn tiny(charge: f64) -> String {
         ("sample_interval = 2.0", "sample_interval = 1.0".into()),
         ("vtk_interval = 20.0", "vtk_interval = 6.0".into()),
         ("charge = 10.0", format!("charge = {charge:?}")),
-        ("debye_length = 5.0", "debye_length = 2.0".into()),
     ] {
         assert!(t.contains(from), "the reduced case has no `{from}`");
         t = t.replace(from, &to);

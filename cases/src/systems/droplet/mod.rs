@@ -23,11 +23,12 @@ use crate::framework::{self, CaseError, Control, Ctx, Schedule, Sizes};
 use dem::dpd::DpdSystem;
 use std::path::{Path, PathBuf};
 
-/// DPD bead-steps per second and thread, the lower end of those measured on this project's
-/// machines (1.66e5 to 2.45e5, docs/performance.md, `dpd_throughput`): the time estimate
-/// counts a bead-step as this many DEM particle-steps
-/// ([`framework::budget::PARTICLE_STEPS_PER_THREAD`]).
-pub const BEAD_STEPS_PER_THREAD: f64 = 1.5e5;
+/// DPD bead-steps per second and thread for the time estimate: the lower end of what the
+/// droplet cases gave on this project's shared 2-core machines (docs/performance.md, "DPD
+/// droplet": 7.1e4 per wall second at the source's 112,648 beads, 2.1e5 at 7,048), so the
+/// estimate errs long. A bead-step counts as this many DEM particle-steps
+/// ([`framework::budget::PARTICLE_STEPS_PER_THREAD`]) in the framework's estimate.
+pub const BEAD_STEPS_PER_THREAD: f64 = 7.0e4;
 
 /// Memory per bead [bytes]: position, velocity, predicted velocity, force (96 B), type and
 /// charge, the cell list's entries, the per-bead force results of a step, and the
