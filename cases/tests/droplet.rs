@@ -93,9 +93,9 @@ fn segflow_run_writes_the_shape_and_an_uncharged_droplet_stays_round() {
         column(&shape, "lambda2_rc2"),
         column(&shape, "lambda3_rc2"),
     );
-    for i in 0..rg.len() {
+    for (i, g) in rg.iter().enumerate() {
         assert!(l1[i] >= l2[i] && l2[i] >= l3[i] && l3[i] > 0.0);
-        assert!((l1[i] + l2[i] + l3[i] - rg[i] * rg[i]).abs() < 1e-9);
+        assert!((l1[i] + l2[i] + l3[i] - g * g).abs() < 1e-9);
     }
     // a uniform sphere of radius R = 2.41 has rg = sqrt(3/5) R = 1.87; the interface is
     // diffuse over about r_c, which adds a little

@@ -160,10 +160,14 @@ pub fn write<S: System>(
     crate::fsutil::write_atomic(path, &bytes)
 }
 
+/// What a checkpoint gives back: the recorders and the engine of the realisation in progress.
+pub type Restored<S> = (
+    Saved<<S as System>::Recorder>,
+    Option<<S as System>::Engine>,
+);
+
 /// Reads and checks a checkpoint: magic, version, layout, checksum, then the parts.
-pub fn read<S: System>(
-    path: &Path,
-) -> Result<(Saved<S::Recorder>, Option<S::Engine>), CheckpointError> {
+pub fn read<S: System>(path: &Path) -> Result<Restored<S>, CheckpointError> {
     let bad = |reason: String| CheckpointError {
         path: path.to_path_buf(),
         reason,

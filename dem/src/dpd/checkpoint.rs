@@ -115,12 +115,13 @@ impl DpdSystem {
             }
         }
         w.u64(self.pos.len() as u64);
-        for i in 0..self.pos.len() {
-            w.u64(self.ty[i] as u64);
-            w.f64(self.charge[i]);
-            w.v3(&self.pos[i]);
-            w.v3(&self.vel[i]);
-            w.v3(&self.force[i]);
+        let beads = self.ty.iter().zip(&self.charge).zip(&self.pos);
+        for (((t, q), x), (v, f)) in beads.zip(self.vel.iter().zip(&self.force)) {
+            w.u64(*t as u64);
+            w.f64(*q);
+            w.v3(x);
+            w.v3(v);
+            w.v3(f);
         }
         w.u64(self.step);
         w.f64(self.virial);

@@ -31,9 +31,9 @@ pub fn build(case: &DropletCase, k: usize) -> Result<DpdSystem, DpdError> {
     for n in names {
         b.bead_type(n);
     }
-    for i in 0..3 {
-        for j in i..3 {
-            b.repulsion(i, j, case.repulsion[i][j]);
+    for (i, row) in case.repulsion.iter().enumerate() {
+        for (j, &a) in row.iter().enumerate().skip(i) {
+            b.repulsion(i, j, a);
         }
     }
     b.temperature(case.kt)
