@@ -410,7 +410,8 @@ pub fn indices_csv(samples: &[Sample]) -> String {
 
 /// The shear-rate series as CSV text (`shear.csv`).
 pub fn shear_csv(samples: &[Sample]) -> String {
-    let mut s = String::from("t_s,gamma_dot_1_per_s,u_mean_m_per_s,u_surface_m_per_s,volume_in_range\n");
+    let mut s =
+        String::from("t_s,gamma_dot_1_per_s,u_mean_m_per_s,u_surface_m_per_s,volume_in_range\n");
     for x in samples {
         s.push_str(&format!(
             "{},{},{},{},{}\n",
