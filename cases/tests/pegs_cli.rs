@@ -207,3 +207,48 @@ fn table10_fits_every_subset_of_effects() {
     }
     assert_eq!(v["theory"].as_array().unwrap().len(), 2);
 }
+
+#[test]
+fn compare_reports_the_fits_progress_in_plain_lines_when_stderr_is_not_a_terminal() {
+    let args = [
+        "pegs",
+        "compare",
+        "--spacings",
+        "0.0104",
+        "--length",
+        "0.03",
+        "--trials",
+        "3",
+        "--walk-trials",
+        "200",
+        "--max-evaluations",
+        "20",
+        "--bootstrap",
+        "0",
+        "--fit",
+        "transverse_jitter",
+    ];
+    let out = segflow(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("pegs compare: fit of the walk effects:"))
+        .collect();
+    assert!(lines.len() >= 5, "{err}");
+    assert!(lines.iter().any(|l| l.contains(" 50 %")), "{err}");
+    // --json keeps stderr free of progress
+    let mut quiet = args.to_vec();
+    quiet.push("--json");
+    let out = segflow(&quiet);
+    assert!(out.status.success());
+    assert!(
+        !String::from_utf8_lossy(&out.stderr).contains("fit of the walk effects"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -204,6 +204,8 @@ pub struct WalkObjective<'a> {
     spec: &'a FitSpec,
     /// The box of each free parameter (natural units).
     pub(super) bounds: Vec<(f64, f64)>,
+    /// Called after each evaluation (see [`fit_effects_reporting`]).
+    progress: Option<&'a (dyn Fn() + Sync)>,
 }
 
 impl<'a> WalkObjective<'a> {
@@ -213,6 +215,7 @@ impl<'a> WalkObjective<'a> {
             targets,
             spec,
             bounds: spec.free.iter().map(|e| e.bounds()).collect(),
+            progress: None,
         }
     }
 
@@ -234,7 +237,7 @@ impl Objective for WalkObjective<'_> {
     }
 
     fn value(&self, p: &[f64]) -> Result<f64, PegsError> {
-        Ok(compare(
+        let v = compare(
             self.targets,
             self.spec.reading,
             self.effects_at(p),
@@ -243,7 +246,11 @@ impl Objective for WalkObjective<'_> {
         )?
         .iter()
         .map(|c| c.objective)
-        .sum())
+        .sum();
+        if let Some(report) = self.progress {
+            report();
+        }
+        Ok(v)
     }
 }
 
@@ -253,6 +260,16 @@ impl Objective for WalkObjective<'_> {
 /// re-placement near the struck peg, or a slight rebound with lateral diffusion), so the
 /// two best points of a screening grid are further starts where the budget allows.
 pub fn fit_effects(targets: &[Target], spec: &FitSpec) -> Result<EffectFit, PegsError> {
+    fit_effects_reporting(targets, spec, None)
+}
+
+/// [`fit_effects`], calling `progress` after each objective evaluation (at most
+/// `spec.max_evaluations` of them, plus the two comparisons before and after).
+pub fn fit_effects_reporting(
+    targets: &[Target],
+    spec: &FitSpec,
+    progress: Option<&(dyn Fn() + Sync)>,
+) -> Result<EffectFit, PegsError> {
     if targets.is_empty() {
         return Err(PegsError::Empty { what: "effect fit" });
     }
@@ -261,7 +278,8 @@ pub fn fit_effects(targets: &[Target], spec: &FitSpec) -> Result<EffectFit, Pegs
             what: "effect fit (no free effect)",
         });
     }
-    let objective = WalkObjective::new(targets, spec);
+    let mut objective = WalkObjective::new(targets, spec);
+    objective.progress = progress;
     let neutral: Vec<f64> = spec.free.iter().map(|e| e.neutral()).collect();
     let before = compare(
         targets,

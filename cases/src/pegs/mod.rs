@@ -39,7 +39,7 @@ pub use curvature::{CurvatureErrors, curvature_errors};
 pub use dem_case::{DemMaterial, DemPegCase, DemPegConfig, DemSummary, DemTrial, default_material};
 pub use effects::{CollisionTest, Reading, Release, ReplacementGap, WalkEffect, WalkEffects};
 pub use error::PegsError;
-pub use fit::{EffectFit, FitSpec, Target, fit_effects};
+pub use fit::{EffectFit, FitSpec, Target, fit_effects, fit_effects_reporting};
 pub use geometry::{PegGeometry, PegLattice};
 pub use monolayer::{MonolayerConfig, MonolayerEnsemble, run_monolayer, run_repeats};
 pub use stats::{Histogram, KsTest, ks_two_sample};

@@ -9,7 +9,7 @@ use crate::pegs::compare::{
 };
 use crate::pegs::{CurvatureErrors, curvature_errors};
 use crate::pegs::{DemPegCase, DemPegConfig, DemSummary, DemTrial};
-use crate::pegs::{FitSpec, Reading, WalkEffect, WalkEffects, fit_effects};
+use crate::pegs::{FitSpec, Reading, WalkEffect, WalkEffects, fit_effects_reporting};
 use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
@@ -328,7 +328,21 @@ pub(super) fn run_compare(a: CompareArgs) -> anyhow::Result<()> {
         seed: a.seed,
         max_evaluations: a.max_evaluations,
     };
-    let fit = fit_effects(&targets, &spec).map_err(usage)?;
+    // a plain line every 5 % of the evaluation budget when stderr is not a terminal
+    let bar = std::sync::Mutex::new(crate::framework::progress::Progress::new(
+        !a.json,
+        spec.max_evaluations as u64,
+        "pegs compare: fit of the walk effects",
+    ));
+    let tick = || {
+        if let Ok(mut b) = bar.lock() {
+            b.inc(1, || "of the evaluation budget".into());
+        }
+    };
+    let fit = fit_effects_reporting(&targets, &spec, Some(&tick)).map_err(usage)?;
+    if let Ok(b) = bar.lock() {
+        b.finish();
+    }
     let curvature = curvature_errors(&targets, &spec, &fit, a.curvature_step)?;
     let intervals = if a.bootstrap >= 2 {
         bootstrap_intervals(&targets, &spec, &fit, a.bootstrap, a.seed)?
