@@ -262,6 +262,25 @@ impl<'a> Fields<'a> {
         }
     }
 
+    /// `output.vtk_encoding`: `"ascii"` or `"binary"`, `default` when absent.
+    pub fn vtk_encoding(
+        &self,
+        v: &Option<Spanned<String>>,
+        default: dem::io::vtk::VtkEncoding,
+    ) -> Result<dem::io::vtk::VtkEncoding, CaseError> {
+        match v {
+            None => Ok(default),
+            Some(e) => e.get_ref().parse().map_err(|_| {
+                self.err(
+                    Some(e.span()),
+                    "output.vtk_encoding",
+                    format!("\"{}\"", e.get_ref()),
+                    "\"ascii\", \"binary\"",
+                )
+            }),
+        }
+    }
+
     /// Checks an integer in `[lo, hi]`.
     pub fn int(&self, v: &Spanned<i64>, field: &str, lo: i64, hi: i64) -> Result<i64, CaseError> {
         let n = *v.get_ref();

@@ -631,17 +631,7 @@ impl Resolver<'_> {
                 " s (0: no VTK)",
             )
         })?;
-        let vtk_encoding = match &o.vtk_encoding {
-            None => dem::io::vtk::VtkEncoding::Ascii,
-            Some(e) => e.get_ref().parse().map_err(|_| {
-                self.err(
-                    Some(e.span()),
-                    "output.vtk_encoding",
-                    format!("\"{}\"", e.get_ref()),
-                    "\"ascii\", \"binary\"",
-                )
-            })?,
-        };
+        let vtk_encoding = self.vtk_encoding(&o.vtk_encoding, dem::io::vtk::VtkEncoding::Ascii)?;
         let checkpoint_interval = self.opt(&o.checkpoint_interval, 0.0, |v| {
             self.range(
                 v,

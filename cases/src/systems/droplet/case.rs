@@ -475,21 +475,8 @@ pub fn parse(text: &str, path: &Path) -> Result<DropletCase, CaseError> {
             k as u64
         }
     };
-    let vtk_binary = match &out.vtk_encoding {
-        None => true,
-        Some(s) => match s.get_ref().as_str() {
-            "binary" => true,
-            "ascii" => false,
-            other => {
-                return Err(f.err(
-                    Some(s.span()),
-                    "output.vtk_encoding",
-                    format!("\"{other}\""),
-                    "\"ascii\" or \"binary\"",
-                ));
-            }
-        },
-    };
+    let vtk_binary = f.vtk_encoding(&out.vtk_encoding, dem::io::vtk::VtkEncoding::Binary)?
+        == dem::io::vtk::VtkEncoding::Binary;
 
     // stabilisers and their Coulomb force
     let st = &raw.stabilisers;
