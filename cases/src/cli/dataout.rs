@@ -24,7 +24,8 @@ pub(crate) fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Resu
         .with_context(|| format!("writing {}", path.display()))
 }
 
-fn make_dir(dir: &Path) -> anyhow::Result<()> {
+/// Creates `dir` and its parents, naming it in the error.
+pub(crate) fn make_dir(dir: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating folder {}", dir.display()))
 }
 

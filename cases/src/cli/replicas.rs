@@ -4,7 +4,6 @@
 //! parameters across the realisations.
 
 use super::output::{print_json, table};
-use anyhow::Context;
 use fitting::{Dataset, DiagnoseOptions, ReplicaDiagnosis};
 
 /// The held-out check of the stated errors ([`crate::chute::replicas::held_out_chi2`]) where
@@ -197,12 +196,11 @@ fn write_out(
     r: &ReplicaDiagnosis,
     json: &serde_json::Value,
 ) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating folder {}", dir.display()))?;
+    super::dataout::make_dir(dir)?;
     super::dataout::write_json(&dir.join("diagnosis.json"), json)?;
     for (k, ds) in datasets.iter().enumerate() {
         let sub = dir.join(format!("replica_{k}"));
-        std::fs::create_dir_all(&sub)
-            .with_context(|| format!("creating folder {}", sub.display()))?;
+        super::dataout::make_dir(&sub)?;
         let profiles = ds.profiles()?;
         let run = &r.runs[k];
         super::dataout::write_model(&sub, "model_start.csv", &profiles, &run.history[0].base)?;
