@@ -1,10 +1,11 @@
 //! File-system helpers shared by every writer: atomic writes so that nothing already written
 //! is lost or left half-written when a run fails or is interrupted.
 //!
-//! There is one atomic write in the workspace, the engine's: temporary sibling
-//! `.<name>.tmp-<pid>` in the same directory (same file system, so the rename is atomic),
-//! flushed to disk, renamed over the target; on failure the temporary file is removed and an
-//! existing target is untouched.
+//! The atomic write is the engine's, [`dem::io::write_atomic`] (also behind the engine's
+//! checkpoints): temporary sibling `.<name>.tmp-<pid>` in the same directory (same file
+//! system, so the rename is atomic), flushed to disk, renamed over the target; on failure the
+//! temporary file is removed and an existing target is untouched. The fitting crate, which
+//! does not depend on the engine, has the one other copy (`fitting::data`), with the same rule.
 
 pub use dem::io::write_atomic;
 
