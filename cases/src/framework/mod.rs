@@ -11,6 +11,7 @@
 //!
 //! - the versioned TOML case file with file/line/field errors ([`casefile`]): `version` and
 //!   `system` keys; `segflow run CASE` dispatches on `system` ([`crate::systems::run_case`]);
+//! - the `[materials.NAME]` and `[contact]` tables of the DEM systems ([`materials`]);
 //! - counts checked before anything is allocated, with the memory and time estimate
 //!   ([`budget`]);
 //! - the output folder: refuse earlier results unless `--force`/`--resume`, work in a
@@ -29,6 +30,7 @@ pub mod budget;
 pub mod casefile;
 pub mod checkpoint;
 pub mod engine;
+pub mod materials;
 pub mod outdir;
 pub mod overrides;
 pub mod progress;

@@ -15,11 +15,8 @@
 //!   rebuilt from the settled positions with gravity tilted to the chute angle,
 //!   `g = g (sin theta, 0, -cos theta)`; `t = 0` of the flow is that moment.
 
-use super::case::{ChuteCase, ContactModel};
-use dem::{
-    ContactLaw, DemError, Material, NormalModel, Plane, RollingModel, SimBox, Sphere, System,
-    SystemBuilder,
-};
+use super::case::ChuteCase;
+use dem::{DemError, Material, Plane, SimBox, Sphere, System, SystemBuilder};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -73,20 +70,6 @@ pub struct Geometry {
 pub fn tilted_gravity(case: &ChuteCase) -> [f64; 3] {
     let th = case.angle_deg.to_radians();
     [case.gravity * th.sin(), 0.0, -case.gravity * th.cos()]
-}
-
-fn contact_law(case: &ChuteCase) -> ContactLaw {
-    let mut law = match case.contact {
-        ContactModel::HertzRestitution => ContactLaw::hertz_restitution(),
-        ContactModel::Elastic => ContactLaw::elastic(),
-        ContactModel::Plastic => ContactLaw::plastic(),
-        ContactModel::Linear(k) => ContactLaw::linear(k),
-    };
-    if case.rolling {
-        law.rolling = RollingModel::ConstantTorque;
-    }
-    debug_assert!(!matches!(law.normal, NormalModel::Linear { stiffness, .. } if stiffness <= 0.0));
-    law
 }
 
 fn materials(case: &ChuteCase) -> Vec<Material> {
@@ -309,7 +292,7 @@ fn builder(
     for m in materials(case) {
         ids.push(b.material(m)?);
     }
-    b.contact_law(contact_law(case))
+    b.contact_law(case.contact.law(case.rolling))
         .gravity(gravity)
         .rayleigh_fraction(case.rayleigh_fraction);
     if let Some(dt) = case.time_step {

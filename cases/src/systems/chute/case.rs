@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use toml::Spanned;
 
 pub use crate::framework::casefile::{CASE_VERSION, CaseError};
+use crate::framework::materials::{ContactModel, MaterialSpec, RawContact, RawMaterial};
 
 /// Most samples one profile window may average (`profile_interval / sample_interval`); they
 /// are held in memory until the window closes.
@@ -64,38 +65,6 @@ pub struct RawCase {
     /// Post-run analysis.
     #[serde(default)]
     pub analysis: RawAnalysis,
-}
-
-/// `[materials.NAME]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawMaterial {
-    /// Young's modulus [Pa].
-    pub youngs_modulus: Spanned<f64>,
-    /// Poisson ratio.
-    pub poisson_ratio: Spanned<f64>,
-    /// Density [kg/m^3].
-    pub density: Spanned<f64>,
-    /// Sliding friction coefficient (default 0.5).
-    pub friction: Option<Spanned<f64>>,
-    /// Coefficient of restitution (default 0.5).
-    pub restitution: Option<Spanned<f64>>,
-    /// Rolling friction coefficient (default 0).
-    pub rolling_friction: Option<Spanned<f64>>,
-    /// Yield stress [Pa] for the `plastic` model (default: never yields).
-    pub yield_stress: Option<Spanned<f64>>,
-}
-
-/// `[contact]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawContact {
-    /// `hertz_restitution`, `elastic`, `plastic` or `linear`.
-    pub model: Spanned<String>,
-    /// Normal stiffness [N/m] of the `linear` model.
-    pub stiffness: Option<Spanned<f64>>,
-    /// Rolling resistance: `none` or `constant_torque`.
-    pub rolling: Option<Spanned<String>>,
 }
 
 /// `[mixture]`.
@@ -225,37 +194,6 @@ pub struct RawAnalysis {
 // ---------------------------------------------------------------------------------------
 // Resolved layer
 // ---------------------------------------------------------------------------------------
-
-/// A material of the resolved case: a name and the engine's own [`dem::Material`] (the raw
-/// layer keeps each value's line for errors; what is resolved is the engine's type, so the
-/// set-up passes it on unchanged). Derefs to the material (`m.density`).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct MaterialSpec {
-    /// Name in the case file.
-    pub name: String,
-    /// The material.
-    pub material: dem::Material,
-}
-
-impl std::ops::Deref for MaterialSpec {
-    type Target = dem::Material;
-    fn deref(&self) -> &dem::Material {
-        &self.material
-    }
-}
-
-/// Contact normal model of the resolved case.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub enum ContactModel {
-    /// LIGGGHTS' Hertz with restitution damping.
-    HertzRestitution,
-    /// The source's `elastic` Hertz model.
-    Elastic,
-    /// The source's `plastic` model.
-    Plastic,
-    /// Linear spring-dashpot of stiffness [N/m].
-    Linear(f64),
-}
 
 /// One species of the resolved case.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

@@ -4,6 +4,7 @@
 
 use super::case::*;
 use crate::framework::casefile::{End, Fields, parse_raw};
+use crate::framework::materials::ContactRules;
 use std::path::Path;
 use toml::Spanned;
 
@@ -33,131 +34,221 @@ impl<'a> std::ops::Deref for Resolver<'a> {
 }
 
 impl Resolver<'_> {
-    /// `[materials.NAME]`: the engine's materials, by name.
-    fn materials(&self, raw: &RawCase) -> Result<Vec<MaterialSpec>, CaseError> {
-        if raw.materials.is_empty() {
-            // An empty `[materials]` table has no span of its own: find its header.
-            let at = self.text.find("materials").map(|i| i..i + 1);
-            return Err(self.err(
-                at,
-                "materials",
-                "(none)",
-                "at least one [materials.NAME] table",
-            ));
+    fn resolve(&self, raw: RawCase) -> Result<ChuteCase, CaseError> {
+        self.system_key(&raw)?;
+        let name = self.name(&raw.name, "periodic_chute")?;
+        let seed = *raw.seed.get_ref();
+        if seed < 0 {
+            return Err(self.err(Some(raw.seed.span()), "seed", seed, "an integer >= 0"));
         }
-        let mut materials = Vec::new();
-        for (mname, m) in &raw.materials {
-            let f = |k: &str| format!("materials.{mname}.{k}");
-            let youngs_modulus = self.positive(&m.youngs_modulus, &f("youngs_modulus"), " Pa")?;
-            let poisson_ratio = self.range(
-                &m.poisson_ratio,
-                &f("poisson_ratio"),
-                End::Open(-1.0),
-                End::Open(0.5),
-                "",
-            )?;
-            let density = self.positive(&m.density, &f("density"), " kg/m^3")?;
-            let friction = self.opt(&m.friction, 0.5, |v| {
-                self.range(v, &f("friction"), End::Closed(0.0), End::Closed(10.0), "")
-            })?;
-            let restitution = self.opt(&m.restitution, 0.5, |v| {
-                self.range(v, &f("restitution"), End::Open(0.0), End::Closed(1.0), "")
-            })?;
-            let rolling_friction = self.opt(&m.rolling_friction, 0.0, |v| {
-                self.range(
-                    v,
-                    &f("rolling_friction"),
-                    End::Closed(0.0),
-                    End::Closed(1.0),
-                    "",
-                )
-            })?;
-            let yield_stress = self.opt(&m.yield_stress, f64::INFINITY, |v| {
-                self.positive(v, &f("yield_stress"), " Pa")
-            })?;
-            materials.push(MaterialSpec {
-                name: mname.clone(),
-                material: dem::Material::new(youngs_modulus, poisson_ratio, density)
-                    .with_friction(friction)
-                    .with_restitution(restitution)
-                    .with_rolling_friction(rolling_friction)
-                    .with_yield_stress(yield_stress),
-            });
-        }
-        Ok(materials)
-    }
 
-    /// `[contact]`: the normal model and whether rolling resistance is on.
-    fn contact(
-        &self,
-        raw: &RawCase,
-        materials: &[MaterialSpec],
-    ) -> Result<(ContactModel, bool), CaseError> {
-        let contact = match raw.contact.model.get_ref().as_str() {
-            "hertz_restitution" => ContactModel::HertzRestitution,
-            "elastic" => ContactModel::Elastic,
-            "plastic" => ContactModel::Plastic,
-            "linear" => match &raw.contact.stiffness {
-                Some(k) => ContactModel::Linear(self.positive(k, "contact.stiffness", " N/m")?),
-                None => {
-                    return Err(self.err(
-                        Some(raw.contact.model.span()),
-                        "contact.stiffness",
-                        "(missing)",
-                        "a stiffness > 0 N/m with model = \"linear\"",
-                    ));
-                }
+        let materials = self.materials(&raw.materials)?;
+        let material_index = |s: &Spanned<String>, field: &str| -> Result<usize, CaseError> {
+            materials
+                .iter()
+                .position(|m| &m.name == s.get_ref())
+                .ok_or_else(|| {
+                    let names: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+                    self.err(
+                        Some(s.span()),
+                        field,
+                        format!("\"{}\"", s.get_ref()),
+                        &format!("one of the materials: {}", names.join(", ")),
+                    )
+                })
+        };
+
+        let (contact, rolling) = self.contact(
+            &raw.contact,
+            ContactRules {
+                plastic: true,
+                rolling: true,
+                system: "periodic chute",
             },
-            other => {
+            materials.iter().any(|m| m.yield_stress.is_finite()),
+        )?;
+        // box
+        let length = self.positive(&raw.sim_box.length, "box.length", " m")?;
+        let width = self.positive(&raw.sim_box.width, "box.width", " m")?;
+
+        let mut species = self.species(&raw, length, width, &material_index)?;
+        let (d_small, d_large, tracer) = self.groups(&raw, &mut species)?;
+        let d_max = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+
+        // base
+        let base_diameter = self.range(
+            &raw.base.diameter,
+            "base.diameter",
+            End::Open(0.0),
+            End::Closed(1.0),
+            " m",
+        )?;
+        let base_coverage = self.range(
+            &raw.base.coverage,
+            "base.coverage",
+            End::Closed(0.0),
+            End::Closed(MAX_BASE_COVERAGE),
+            " (random sequential placement jams at 0.547)",
+        )?;
+        let base_material = material_index(&raw.base.material, "base.material")?;
+
+        // box size against the spheres (periodic images, cut-off about 2 d_max + skin)
+        for (v, field, x) in [
+            (&raw.sim_box.length, "box.length", length),
+            (&raw.sim_box.width, "box.width", width),
+        ] {
+            if x < 3.0 * d_max {
                 return Err(self.err(
-                    Some(raw.contact.model.span()),
-                    "contact.model",
-                    format!("\"{other}\""),
-                    "\"hertz_restitution\", \"elastic\", \"plastic\", \"linear\"",
+                    Some(v.span()),
+                    field,
+                    x,
+                    &format!(">= 3 x the largest diameter ({} m)", 3.0 * d_max),
                 ));
             }
+        }
+
+        // flow
+        let angle_deg = self.range(
+            &raw.flow.angle,
+            "flow.angle",
+            End::Open(0.0),
+            End::Closed(60.0),
+            " degrees",
+        )?;
+        let gravity = self.opt(&raw.flow.gravity, 9.81, |v| {
+            self.positive(v, "flow.gravity", " m/s^2")
+        })?;
+
+        // initial
+        let packing = self.opt(&raw.initial.packing, 0.3, |v| {
+            self.range(
+                v,
+                "initial.packing",
+                End::Open(0.0),
+                End::Closed(0.4),
+                " (random placement)",
+            )
+        })?;
+        let settle_time = self.opt(&raw.initial.settle_time, 0.3, |v| {
+            self.range(
+                v,
+                "initial.settle_time",
+                End::Closed(0.0),
+                End::Closed(100.0),
+                " s",
+            )
+        })?;
+
+        // run
+        let duration = self.range(
+            &raw.run.duration,
+            "run.duration",
+            End::Open(0.0),
+            End::Closed(1.0e4),
+            " s",
+        )?;
+        let time_step = match &raw.run.time_step {
+            None => None,
+            Some(v) => Some(self.range(
+                v,
+                "run.time_step",
+                End::Open(0.0),
+                End::Closed(1.0e-2),
+                " s",
+            )?),
         };
-        if let (Some(k), false) = (
-            &raw.contact.stiffness,
-            matches!(contact, ContactModel::Linear(_)),
-        ) {
-            return Err(self.err(
-                Some(k.span()),
-                "contact.stiffness",
-                k.get_ref(),
-                "only with model = \"linear\"",
-            ));
-        }
-        if contact == ContactModel::Plastic
-            && materials.iter().all(|m| m.yield_stress.is_infinite())
-        {
-            return Err(self.err(
-                Some(raw.contact.model.span()),
-                "materials.*.yield_stress",
-                "(missing)",
-                "a finite yield_stress with model = \"plastic\"",
-            ));
-        }
-        let rolling = match &raw.contact.rolling {
-            None => false,
-            Some(r) => match r.get_ref().as_str() {
-                "none" => false,
-                "constant_torque" => true,
-                other => {
-                    return Err(self.err(
-                        Some(r.span()),
-                        "contact.rolling",
-                        format!("\"{other}\""),
-                        "\"none\", \"constant_torque\"",
-                    ));
+        let rayleigh_fraction = self.opt(&raw.run.rayleigh_fraction, 0.2, |v| {
+            self.range(
+                v,
+                "run.rayleigh_fraction",
+                End::Open(0.0),
+                End::Closed(1.0),
+                "",
+            )
+        })?;
+
+        let nominal = {
+            let v: f64 = species
+                .iter()
+                .map(|s| s.count as f64 * sphere_volume(s.diameter))
+                .sum();
+            v / (NOMINAL_PACKING * length * width)
+        };
+        let sampling = self.sampling(&raw.output, &raw.run, duration, nominal, d_small, d_large)?;
+        let replicas = match &raw.run.replicas {
+            None => 1,
+            Some(r) => {
+                let v = *r.get_ref();
+                if !(1..=64).contains(&v) {
+                    return Err(self.err(Some(r.span()), "run.replicas", v, "[1, 64]"));
                 }
-            },
+                v as usize
+            }
+        };
+        if nominal < 2.0 * d_max {
+            return Err(self.err(
+                None,
+                "mixture",
+                format!("bed depth about {nominal:.4} m"),
+                &format!(
+                    "at least 2 largest diameters ({} m): more spheres or a smaller box",
+                    2.0 * d_max
+                ),
+            ));
+        }
+        let box_height = match &raw.sim_box.height {
+            None => None,
+            Some(h) => {
+                let need = nominal / packing * NOMINAL_PACKING + 2.0 * d_max + base_diameter;
+                Some(self.range(
+                    h,
+                    "box.height",
+                    End::Closed(need),
+                    End::Open(f64::INFINITY),
+                    " m (room for the random placement)",
+                )?)
+            }
         };
 
-        Ok((contact, rolling))
+        Ok(ChuteCase {
+            name,
+            description: raw.description.unwrap_or_default(),
+            seed: seed as u64,
+            materials,
+            contact,
+            rolling,
+            species,
+            length,
+            width,
+            box_height,
+            base_diameter,
+            base_coverage,
+            base_material,
+            angle_deg,
+            gravity,
+            packing,
+            settle_time,
+            duration,
+            time_step,
+            rayleigh_fraction,
+            sample_interval: sampling.sample_interval,
+            profile_interval: sampling.profile_interval,
+            bins: sampling.bins,
+            bin_width: sampling.bin_width,
+            width_study: raw.output.width_study.unwrap_or(false),
+            replicas,
+            vtk_interval: sampling.vtk_interval,
+            vtk_encoding: sampling.vtk_encoding,
+            checkpoint_interval: sampling.checkpoint_interval,
+            tracer,
+            d_small,
+            d_large,
+            fit: raw.analysis.fit.unwrap_or(true),
+        })
     }
 
-    fn resolve(&self, raw: RawCase) -> Result<ChuteCase, CaseError> {
+    /// `system` (or its older spelling `case`) must be `periodic_chute`.
+    fn system_key(&self, raw: &RawCase) -> Result<(), CaseError> {
         self.version(&raw.version)?;
         match (&raw.system, &raw.case) {
             (Some(s), None) => self.system("system", s, "periodic_chute")?,
@@ -174,52 +265,18 @@ impl Resolver<'_> {
                 return Err(self.err(None, "system", "(missing)", "system = \"periodic_chute\""));
             }
         }
-        let name = match &raw.name {
-            None => "periodic_chute".to_string(),
-            Some(n) => {
-                let s = n.get_ref();
-                let ok = !s.is_empty()
-                    && s.len() <= 64
-                    && s.chars()
-                        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.');
-                if !ok {
-                    return Err(self.err(
-                        Some(n.span()),
-                        "name",
-                        format!("\"{s}\""),
-                        "1-64 characters from letters, digits, `_`, `-`, `.`",
-                    ));
-                }
-                s.clone()
-            }
-        };
-        let seed = *raw.seed.get_ref();
-        if seed < 0 {
-            return Err(self.err(Some(raw.seed.span()), "seed", seed, "an integer >= 0"));
-        }
+        Ok(())
+    }
 
-        let materials = self.materials(&raw)?;
-        let material_index = |s: &Spanned<String>, field: &str| -> Result<usize, CaseError> {
-            materials
-                .iter()
-                .position(|m| &m.name == s.get_ref())
-                .ok_or_else(|| {
-                    let names: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
-                    self.err(
-                        Some(s.span()),
-                        field,
-                        format!("\"{}\"", s.get_ref()),
-                        &format!("one of the materials: {}", names.join(", ")),
-                    )
-                })
-        };
-
-        let (contact, rolling) = self.contact(&raw, &materials)?;
-        // box
-        let length = self.positive(&raw.sim_box.length, "box.length", " m")?;
-        let width = self.positive(&raw.sim_box.width, "box.width", " m")?;
-
-        // mixture
+    /// `[[mixture.species]]` and `mixture.depth`: the species with their counts (from
+    /// `volume_fraction` and the bed depth when the species give fractions).
+    fn species(
+        &self,
+        raw: &RawCase,
+        length: f64,
+        width: f64,
+        material_index: &impl Fn(&Spanned<String>, &str) -> Result<usize, CaseError>,
+    ) -> Result<Vec<SpeciesSpec>, CaseError> {
         let sp = &raw.mixture.species;
         if sp.len() < 2 {
             return Err(self.err(
@@ -321,7 +378,16 @@ impl Resolver<'_> {
                 s.count = (x * v_total / sphere_volume(s.diameter)).round().max(1.0) as usize;
             }
         }
-        // small group
+        Ok(species)
+    }
+
+    /// `analysis.small`, `analysis.d_small`, `analysis.d_large` and `analysis.tracer`: marks the
+    /// small group in `species` and returns the two group diameters and the tracer.
+    fn groups(
+        &self,
+        raw: &RawCase,
+        species: &mut [SpeciesSpec],
+    ) -> Result<(f64, f64, Tracer), CaseError> {
         match &raw.analysis.small {
             None => {
                 let dmin = species
@@ -422,102 +488,20 @@ impl Resolver<'_> {
                 }
             },
         };
-        let d_max = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+        Ok((d_small, d_large, tracer))
+    }
 
-        // base
-        let base_diameter = self.range(
-            &raw.base.diameter,
-            "base.diameter",
-            End::Open(0.0),
-            End::Closed(1.0),
-            " m",
-        )?;
-        let base_coverage = self.range(
-            &raw.base.coverage,
-            "base.coverage",
-            End::Closed(0.0),
-            End::Closed(MAX_BASE_COVERAGE),
-            " (random sequential placement jams at 0.547)",
-        )?;
-        let base_material = material_index(&raw.base.material, "base.material")?;
-
-        // box size against the spheres (periodic images, cut-off about 2 d_max + skin)
-        for (v, field, x) in [
-            (&raw.sim_box.length, "box.length", length),
-            (&raw.sim_box.width, "box.width", width),
-        ] {
-            if x < 3.0 * d_max {
-                return Err(self.err(
-                    Some(v.span()),
-                    field,
-                    x,
-                    &format!(">= 3 x the largest diameter ({} m)", 3.0 * d_max),
-                ));
-            }
-        }
-
-        // flow
-        let angle_deg = self.range(
-            &raw.flow.angle,
-            "flow.angle",
-            End::Open(0.0),
-            End::Closed(60.0),
-            " degrees",
-        )?;
-        let gravity = self.opt(&raw.flow.gravity, 9.81, |v| {
-            self.positive(v, "flow.gravity", " m/s^2")
-        })?;
-
-        // initial
-        let packing = self.opt(&raw.initial.packing, 0.3, |v| {
-            self.range(
-                v,
-                "initial.packing",
-                End::Open(0.0),
-                End::Closed(0.4),
-                " (random placement)",
-            )
-        })?;
-        let settle_time = self.opt(&raw.initial.settle_time, 0.3, |v| {
-            self.range(
-                v,
-                "initial.settle_time",
-                End::Closed(0.0),
-                End::Closed(100.0),
-                " s",
-            )
-        })?;
-
-        // run
-        let duration = self.range(
-            &raw.run.duration,
-            "run.duration",
-            End::Open(0.0),
-            End::Closed(1.0e4),
-            " s",
-        )?;
-        let time_step = match &raw.run.time_step {
-            None => None,
-            Some(v) => Some(self.range(
-                v,
-                "run.time_step",
-                End::Open(0.0),
-                End::Closed(1.0e-2),
-                " s",
-            )?),
-        };
-        let rayleigh_fraction = self.opt(&raw.run.rayleigh_fraction, 0.2, |v| {
-            self.range(
-                v,
-                "run.rayleigh_fraction",
-                End::Open(0.0),
-                End::Closed(1.0),
-                "",
-            )
-        })?;
-
-        // output
-        let o = &raw.output;
+    /// `[output]`: the sampling and profile intervals (whole numbers of each other and of the
+    /// run), the depth bins against the bed depth `nominal`, VTK and checkpoint intervals.
+    fn sampling(
+        &self,
+        o: &RawOutput,
+        run: &RawRun,
+        duration: f64,
+        nominal: f64,
+        d_small: f64,
+        d_large: f64,
+    ) -> Result<Sampling, CaseError> {
         let sample_interval = self.range(
             &o.sample_interval,
             "output.sample_interval",
@@ -542,7 +526,7 @@ impl Resolver<'_> {
             "sample intervals",
         )?;
         self.multiple(
-            &raw.run.duration,
+            &run.duration,
             "run.duration",
             duration,
             profile_interval,
@@ -562,13 +546,6 @@ impl Resolver<'_> {
                 ),
             ));
         }
-        let nominal = {
-            let v: f64 = species
-                .iter()
-                .map(|s| s.count as f64 * sphere_volume(s.diameter))
-                .sum();
-            v / (NOMINAL_PACKING * length * width)
-        };
         let bins = match &o.bins {
             None => None,
             Some(b) => {
@@ -601,27 +578,6 @@ impl Resolver<'_> {
                 " large diameters (at least a quarter small diameter, at most half the bed)",
             )
         })?;
-        let replicas = match &raw.run.replicas {
-            None => 1,
-            Some(r) => {
-                let v = *r.get_ref();
-                if !(1..=64).contains(&v) {
-                    return Err(self.err(Some(r.span()), "run.replicas", v, "[1, 64]"));
-                }
-                v as usize
-            }
-        };
-        if nominal < 2.0 * d_max {
-            return Err(self.err(
-                None,
-                "mixture",
-                format!("bed depth about {nominal:.4} m"),
-                &format!(
-                    "at least 2 largest diameters ({} m): more spheres or a smaller box",
-                    2.0 * d_max
-                ),
-            ));
-        }
         let vtk_interval = self.opt(&o.vtk_interval, 0.0, |v| {
             self.range(
                 v,
@@ -641,56 +597,27 @@ impl Resolver<'_> {
                 " s (0: none)",
             )
         })?;
-        let box_height = match &raw.sim_box.height {
-            None => None,
-            Some(h) => {
-                let need = nominal / packing * NOMINAL_PACKING + 2.0 * d_max + base_diameter;
-                Some(self.range(
-                    h,
-                    "box.height",
-                    End::Closed(need),
-                    End::Open(f64::INFINITY),
-                    " m (room for the random placement)",
-                )?)
-            }
-        };
-
-        Ok(ChuteCase {
-            name,
-            description: raw.description.unwrap_or_default(),
-            seed: seed as u64,
-            materials,
-            contact,
-            rolling,
-            species,
-            length,
-            width,
-            box_height,
-            base_diameter,
-            base_coverage,
-            base_material,
-            angle_deg,
-            gravity,
-            packing,
-            settle_time,
-            duration,
-            time_step,
-            rayleigh_fraction,
+        Ok(Sampling {
             sample_interval,
             profile_interval,
             bins,
             bin_width,
-            width_study: o.width_study.unwrap_or(false),
-            replicas,
             vtk_interval,
             vtk_encoding,
             checkpoint_interval,
-            tracer,
-            d_small,
-            d_large,
-            fit: raw.analysis.fit.unwrap_or(true),
         })
     }
+}
+
+/// The resolved `[output]` fields.
+struct Sampling {
+    sample_interval: f64,
+    profile_interval: f64,
+    bins: Option<usize>,
+    bin_width: f64,
+    vtk_interval: f64,
+    vtk_encoding: dem::io::vtk::VtkEncoding,
+    checkpoint_interval: f64,
 }
 
 /// Largest base coverage accepted (random sequential addition of disks jams at 0.547).

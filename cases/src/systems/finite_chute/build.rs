@@ -18,8 +18,7 @@
 //! function of the seed, ChaCha8); it settles on the gate until the gate opens.
 
 use super::case::FiniteChuteCase;
-use crate::chute::case::ContactModel;
-use dem::{ContactLaw, DemError, Plane, SimBox, Sphere, System, SystemBuilder};
+use dem::{DemError, Plane, SimBox, Sphere, System, SystemBuilder};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -243,15 +242,6 @@ pub fn place_charge(
     Ok(out)
 }
 
-fn contact_law(case: &FiniteChuteCase) -> ContactLaw {
-    match case.contact {
-        ContactModel::HertzRestitution => ContactLaw::hertz_restitution(),
-        ContactModel::Elastic => ContactLaw::elastic(),
-        ContactModel::Plastic => ContactLaw::plastic(),
-        ContactModel::Linear(k) => ContactLaw::linear(k),
-    }
-}
-
 /// Builds replica `replica` at `t = 0`: the charge on the closed gate.
 pub fn build(case: &FiniteChuteCase, replica: usize) -> Result<(System, Geometry), SetupError> {
     let mut rng = ChaCha8Rng::seed_from_u64(case.seed + replica as u64);
@@ -263,7 +253,7 @@ pub fn build(case: &FiniteChuteCase, replica: usize) -> Result<(System, Geometry
     for m in &case.materials {
         ids.push(b.material(m.material)?);
     }
-    b.contact_law(contact_law(case))
+    b.contact_law(case.contact.law(false))
         .gravity([0.0, 0.0, -9.81])
         .rayleigh_fraction(case.rayleigh_fraction);
     if let Some(dt) = case.time_step {

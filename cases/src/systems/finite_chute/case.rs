@@ -3,8 +3,10 @@
 //! consistency checked: tray below the chute exit, gate inside the hopper, chute longer than
 //! the hopper mouth, the charge fits in the hopper). Fields: docs/cases.md, "Finite chute".
 
-use crate::chute::case::{ContactModel, MaterialSpec, RawContact, RawMaterial};
 use crate::framework::casefile::{CaseError, End, Fields, parse_raw};
+use crate::framework::materials::{
+    ContactModel, ContactRules, MaterialSpec, RawContact, RawMaterial,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -291,8 +293,16 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
     f.system("system", &raw.system, super::NAME)?;
     let name = f.name(&raw.name, "finite_chute")?;
     let seed = f.int(&raw.seed, "seed", 0, i64::MAX / 2)? as u64;
-    let materials = materials(&f, &raw.materials)?;
-    let contact = contact(&f, &raw.contact, &materials)?;
+    let materials = f.materials(&raw.materials)?;
+    let (contact, _) = f.contact(
+        &raw.contact,
+        ContactRules {
+            plastic: true,
+            rolling: false,
+            system: "finite chute",
+        },
+        materials.iter().any(|m| m.yield_stress.is_finite()),
+    )?;
     let mat_index = |v: &Spanned<String>, field: &str| -> Result<usize, CaseError> {
         materials
             .iter()
@@ -583,108 +593,4 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
         ));
     }
     Ok(case)
-}
-
-fn materials(
-    f: &Fields<'_>,
-    raw: &BTreeMap<String, RawMaterial>,
-) -> Result<Vec<MaterialSpec>, CaseError> {
-    if raw.is_empty() {
-        return Err(f.err(
-            None,
-            "materials",
-            "(none)",
-            "at least one [materials.NAME] table",
-        ));
-    }
-    let mut out = Vec::new();
-    for (name, m) in raw {
-        let fld = |k: &str| format!("materials.{name}.{k}");
-        let e = f.positive(&m.youngs_modulus, &fld("youngs_modulus"), " Pa")?;
-        let nu = f.range(
-            &m.poisson_ratio,
-            &fld("poisson_ratio"),
-            End::Open(-1.0),
-            End::Open(0.5),
-            "",
-        )?;
-        let rho = f.positive(&m.density, &fld("density"), " kg/m^3")?;
-        let mu = f.opt(&m.friction, 0.5, |v| {
-            f.range(v, &fld("friction"), End::Closed(0.0), End::Closed(10.0), "")
-        })?;
-        let rest = f.opt(&m.restitution, 0.5, |v| {
-            f.range(v, &fld("restitution"), End::Open(0.0), End::Closed(1.0), "")
-        })?;
-        let roll = f.opt(&m.rolling_friction, 0.0, |v| {
-            f.range(
-                v,
-                &fld("rolling_friction"),
-                End::Closed(0.0),
-                End::Closed(1.0),
-                "",
-            )
-        })?;
-        let ys = f.opt(&m.yield_stress, f64::INFINITY, |v| {
-            f.positive(v, &fld("yield_stress"), " Pa")
-        })?;
-        out.push(MaterialSpec {
-            name: name.clone(),
-            material: dem::Material::new(e, nu, rho)
-                .with_friction(mu)
-                .with_restitution(rest)
-                .with_rolling_friction(roll)
-                .with_yield_stress(ys),
-        });
-    }
-    Ok(out)
-}
-
-fn contact(
-    f: &Fields<'_>,
-    raw: &RawContact,
-    materials: &[MaterialSpec],
-) -> Result<ContactModel, CaseError> {
-    let model = match raw.model.get_ref().as_str() {
-        "hertz_restitution" => ContactModel::HertzRestitution,
-        "elastic" => ContactModel::Elastic,
-        "plastic" => ContactModel::Plastic,
-        "linear" => match &raw.stiffness {
-            Some(k) => ContactModel::Linear(f.positive(k, "contact.stiffness", " N/m")?),
-            None => {
-                return Err(f.err(
-                    Some(raw.model.span()),
-                    "contact.stiffness",
-                    "(missing)",
-                    "a stiffness > 0 N/m with model = \"linear\"",
-                ));
-            }
-        },
-        other => {
-            return Err(f.err(
-                Some(raw.model.span()),
-                "contact.model",
-                format!("\"{other}\""),
-                "\"hertz_restitution\", \"elastic\", \"plastic\", \"linear\"",
-            ));
-        }
-    };
-    if model == ContactModel::Plastic && materials.iter().all(|m| m.yield_stress.is_infinite()) {
-        return Err(f.err(
-            Some(raw.model.span()),
-            "materials.*.yield_stress",
-            "(missing)",
-            "a finite yield_stress with model = \"plastic\"",
-        ));
-    }
-    if let Some(r) = &raw.rolling
-        && r.get_ref() != "none"
-    {
-        return Err(f.err(
-            Some(r.span()),
-            "contact.rolling",
-            format!("\"{}\"", r.get_ref()),
-            "\"none\" (the finite chute runs without rolling resistance)",
-        ));
-    }
-    Ok(model)
 }

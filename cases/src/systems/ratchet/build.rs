@@ -178,7 +178,7 @@ pub fn build(case: &RatchetCase, realisation: usize) -> Result<(System, usize), 
     for (_, m) in &case.materials {
         ids.push(b.material(*m)?);
     }
-    b.contact_law(case.contact.law())
+    b.contact_law(case.contact.law(false))
         .gravity([0.0, 0.0, -case.gravity])
         .time_step(case.dt())
         // the wall spheres are infinitely heavy: their own Rayleigh time does not limit

@@ -10,6 +10,8 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use toml::Spanned;
 
+use crate::framework::materials::{ContactModel, RawContact};
+
 /// The embedded ratchet case: the source's periodic device (section 5.2.1).
 pub const RATCHET_TOML: &str = include_str!("../../../ratchet.toml");
 
@@ -51,16 +53,6 @@ pub struct RawRatchet {
     /// Analysis.
     #[serde(default)]
     pub analysis: RawAnalysis,
-}
-
-/// `[contact]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawContact {
-    /// `hertz_restitution`, `elastic` or `linear`.
-    pub model: Spanned<String>,
-    /// Normal stiffness [N/m] of the `linear` model.
-    pub stiffness: Option<Spanned<f64>>,
 }
 
 /// `[mixture]`.
@@ -180,28 +172,6 @@ pub struct RawAnalysis {
     pub blocks: Option<Spanned<i64>>,
     /// Time of the source's distances (Fig. 68: 200 s) [s] (default 200).
     pub reference_time: Option<Spanned<f64>>,
-}
-
-/// Normal contact model.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum ContactModel {
-    /// Hertz with restitution damping (LIGGGHTS), the default.
-    HertzRestitution,
-    /// The source's `elastic` Hertz model with its viscous damping `gamma_n`.
-    Elastic,
-    /// Linear spring-dashpot of stiffness [N/m].
-    Linear(f64),
-}
-
-impl ContactModel {
-    /// The engine's contact law.
-    pub fn law(self) -> dem::ContactLaw {
-        match self {
-            ContactModel::HertzRestitution => dem::ContactLaw::hertz_restitution(),
-            ContactModel::Elastic => dem::ContactLaw::elastic(),
-            ContactModel::Linear(k) => dem::ContactLaw::linear(k),
-        }
-    }
 }
 
 /// What bounds the device along an axis.

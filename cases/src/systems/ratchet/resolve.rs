@@ -1,8 +1,9 @@
 //! Resolving a ratchet case file: the raw file checked field by field (line, field, allowed
 //! range in every error) into the resolved types of [`super::case`].
 
-use super::case::{Bounds, ContactModel, RatchetCase, RawRatchet, SpeciesSpec, sphere_volume};
+use super::case::{Bounds, RatchetCase, RawRatchet, SpeciesSpec, sphere_volume};
 use crate::framework::casefile::{CaseError, End, Fields, parse_raw};
+use crate::framework::materials::ContactRules;
 use std::path::Path;
 use toml::Spanned;
 
@@ -59,30 +60,15 @@ pub fn parse(text: &str, path: &Path) -> Result<RatchetCase, CaseError> {
     };
 
     // contact
-    let c = &raw.contact;
-    let contact = match c.model.get_ref().as_str() {
-        "hertz_restitution" => ContactModel::HertzRestitution,
-        "elastic" => ContactModel::Elastic,
-        "linear" => match &c.stiffness {
-            Some(k) => ContactModel::Linear(f.positive(k, "contact.stiffness", " N/m")?),
-            None => {
-                return Err(f.err(
-                    Some(c.model.span()),
-                    "contact.stiffness",
-                    "(missing)",
-                    "a stiffness > 0 N/m for the linear model",
-                ));
-            }
+    let (contact, _) = f.contact(
+        &raw.contact,
+        ContactRules {
+            plastic: false,
+            rolling: false,
+            system: "ratchet",
         },
-        other => {
-            return Err(f.err(
-                Some(c.model.span()),
-                "contact.model",
-                format!("\"{other}\""),
-                "\"hertz_restitution\", \"elastic\" or \"linear\"",
-            ));
-        }
-    };
+        false,
+    )?;
 
     // mixture
     let sp = raw.mixture.species.get_ref();
