@@ -31,8 +31,10 @@
 //! around the final fit (the same forward selection and thresholds), and the found terms as a
 //! term file ([`FoundTerms::to_toml`]) that `segflow fit --effects` reads.
 
+mod context;
 pub mod library;
 pub(crate) mod select;
+mod stability;
 pub mod terms;
 
 pub use library::{TermLibrary, build as build_library};
@@ -43,11 +45,13 @@ use crate::engine::Starts;
 use crate::fit::{Fit, FitError, FitOptions, effect_list, fit_with_starts};
 use crate::problem::{BoundaryUse, ContinuumForward, Forward, Measurement};
 use crate::stats::chi2_sf;
+use context::Ctx;
 use continuum::Model;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use select::{Basis, partial_correlation, scores};
 use serde::Serialize;
+use stability::Found;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// The name of the effect that carries the found terms.
@@ -285,193 +289,6 @@ pub fn model_with_terms(
         .map_err(|e| FitError::Model(e.to_string()))
 }
 
-struct Ctx<'a> {
-    base: &'a Model,
-    lib: TermLibrary,
-    opts: &'a DiscoverOptions,
-    /// The fit settings with the measurement the discovery uses ([`discovery_measurement`]).
-    fit: FitOptions,
-    /// The compared bins (all, or those outside the boundary layers).
-    observe: Vec<usize>,
-    train: Dataset,
-    train_prof: Profiles,
-    full: &'a Dataset,
-    full_prof: Profiles,
-    held: Vec<usize>,
-}
-
-/// Weighted residuals and their columns around a point.
-struct Linearised {
-    r: Vec<f64>,
-    /// Columns of the model's own parameters (base then found terms).
-    params: Vec<Vec<f64>>,
-    /// Columns of the candidates (None: not asked for, or the solve failed).
-    cand: Vec<Option<Vec<f64>>>,
-}
-
-impl Ctx<'_> {
-    fn model(&self, terms: &[Term]) -> Result<Model, FitError> {
-        model_with_terms(self.base, &self.lib, terms)
-    }
-
-    fn solve(&self, model: &Model, values: &[f64], on_full: bool) -> Result<Vec<f64>, String> {
-        let (d, p) = if on_full {
-            (self.full, &self.full_prof)
-        } else {
-            (&self.train, &self.train_prof)
-        };
-        let fwd = ContinuumForward::with_measurement(
-            model.clone(),
-            d,
-            p,
-            self.fit.solver.clone(),
-            &self.fit.measurement,
-        );
-        fwd.evaluate(values).map(|o| o.c.concat())
-    }
-
-    fn linearise(
-        &self,
-        terms: &[Term],
-        values: &[f64],
-        want: &[bool],
-    ) -> Result<Linearised, FitError> {
-        let model = self.model(terms)?;
-        let pick = |v: &[Vec<f64>]| -> Vec<f64> {
-            v[1..]
-                .iter()
-                .flat_map(|row| self.observe.iter().map(move |&k| row[k]))
-                .collect()
-        };
-        let obs = pick(&self.train_prof.c);
-        let sig = pick(&self.train_prof.c_err);
-        let m0 = self.solve(&model, values, false).map_err(FitError::Model)?;
-        let r: Vec<f64> = (0..obs.len()).map(|i| (obs[i] - m0[i]) / sig[i]).collect();
-        let col = |m: &[f64], h: f64| -> Vec<f64> {
-            (0..obs.len())
-                .map(|i| (m[i] - m0[i]) / (h * sig[i]))
-                .collect()
-        };
-        let specs = model.param_specs();
-        let params: Vec<Option<Vec<f64>>> = (0..specs.len())
-            .into_par_iter()
-            .map(|i| {
-                let s = &specs[i];
-                let h: f64 = 1e-3;
-                let mut v = values.to_vec();
-                let (p1, du) = if s.log_scale && s.lower > 0.0 {
-                    let up = values[i] * h.exp();
-                    if up <= s.upper {
-                        (up, h)
-                    } else {
-                        (values[i] * (-h).exp(), -h)
-                    }
-                } else {
-                    let step = h * values[i].abs().max(1.0);
-                    if values[i] + step <= s.upper {
-                        (values[i] + step, step)
-                    } else {
-                        (values[i] - step, -step)
-                    }
-                };
-                v[i] = p1;
-                self.solve(&model, &v, false).ok().map(|m| col(&m, du))
-            })
-            .collect();
-        let params: Vec<Vec<f64>> = params
-            .into_iter()
-            .enumerate()
-            .map(|(i, c)| {
-                c.ok_or_else(|| {
-                    FitError::Model(format!(
-                        "linearising: the model fails next to the fit (parameter {})",
-                        specs[i].name
-                    ))
-                })
-            })
-            .collect::<Result<_, _>>()?;
-        let h = self.opts.fd_theta;
-        let cand: Vec<Option<Vec<f64>>> = (0..self.lib.terms.len())
-            .into_par_iter()
-            .map(|k| {
-                if !want[k] {
-                    return None;
-                }
-                let mut t = terms.to_vec();
-                t.push(self.lib.terms[k].clone());
-                let m = self.model(&t).ok()?;
-                let mut v = values.to_vec();
-                v.push(h);
-                self.solve(&m, &v, false).ok().map(|mm| col(&mm, h))
-            })
-            .collect();
-        Ok(Linearised { r, params, cand })
-    }
-
-    /// `chi^2 / n` and RMSE on the held-out times.
-    fn held_out(&self, terms: &[Term], values: &[f64]) -> Option<(f64, f64)> {
-        if self.held.is_empty() {
-            return None;
-        }
-        let model = self.model(terms).ok()?;
-        let m = self.solve(&model, values, true).ok()?;
-        let nb = self.observe.len();
-        let (mut chi2, mut sq, mut n) = (0.0, 0.0, 0usize);
-        for &i in &self.held {
-            for (j, &k) in self.observe.iter().enumerate() {
-                let d = self.full_prof.c[i + 1][k] - m[i * nb + j];
-                let s = self.full_prof.c_err[i + 1][k];
-                chi2 += (d / s) * (d / s);
-                sq += d * d;
-                n += 1;
-            }
-        }
-        Some((chi2 / n as f64, (sq / n as f64).sqrt()))
-    }
-
-    fn refit(
-        &self,
-        on_full: bool,
-        terms: &[Term],
-        start: Vec<f64>,
-        screen: Vec<usize>,
-    ) -> Result<Fit, FitError> {
-        let model = self.model(terms)?;
-        let (d, p) = if on_full {
-            (self.full, &self.full_prof)
-        } else {
-            (&self.train, &self.train_prof)
-        };
-        let specs = model.param_specs();
-        let start: Vec<f64> = start
-            .iter()
-            .zip(&specs)
-            .map(|(&v, s)| v.clamp(s.lower, s.upper))
-            .collect();
-        let starts = Starts {
-            informed: vec![start],
-            screen_only: Some(screen),
-        };
-        fit_with_starts(d, p, &model, &starts, &self.fit)
-    }
-
-    fn step_record(&self, terms: &[Term], fit: &Fit) -> DiscoveryStep {
-        let held = self.held_out(terms, &fit.values());
-        DiscoveryStep {
-            terms: terms.iter().map(Term::label).collect(),
-            added: None,
-            chi2_red: fit.chi2_red,
-            rmse: fit.rmse,
-            aic: fit.aic,
-            chi2_red_held_out: held.map(|h| h.0),
-            rmse_held_out: held.map(|h| h.1),
-            tried: Vec::new(),
-            indistinguishable: Vec::new(),
-            correlated: Vec::new(),
-        }
-    }
-}
-
 /// Searches the term library for what `base` misses on `dataset` (see the module
 /// documentation). Deterministic for a given seed whatever the thread count.
 pub fn discover(
@@ -665,74 +482,16 @@ pub fn discover(
         cur_fit = fit;
     }
 
-    // Stability: time-block resamples of the problem linearised around the final fit, with
-    // the found terms removed linearly, selected afresh from the base model.
+    // Stability: time-block resamples of the problem linearised around the final fit.
     let (set_frequency, resample_frequency, term_freq) = if opts.resamples > 0 {
-        let want = vec![true; k_all];
-        let mut want_new = want.clone();
-        for &k in &chosen {
-            want_new[k] = false;
-        }
-        let lin = ctx.linearise(&cur_terms, &cur_fit.values(), &want_new)?;
-        let mut cand: Vec<Option<Vec<f64>>> = lin.cand.clone();
-        let mut r0 = lin.r.clone();
-        for (i, &k) in chosen.iter().enumerate() {
-            let c = &lin.params[n_base + i];
-            let th = cur_terms[i].value;
-            for (a, b) in r0.iter_mut().zip(c) {
-                *a += th * b;
-            }
-            cand[k] = Some(c.clone());
-        }
-        let usable: Vec<usize> = (0..k_all).filter(|&k| cand[k].is_some()).collect();
-        let nb = ctx.observe.len();
-        let nt = ctx.train_prof.times.len() - 1;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
-        let mut counts = vec![0usize; k_all];
-        let mut same = 0usize;
-        let draws: Vec<Vec<usize>> = (0..opts.resamples)
-            .map(|_| (0..nt).map(|_| rng.random_range(0..nt)).collect())
-            .collect();
-        let picks: Vec<Vec<usize>> = draws
-            .par_iter()
-            .map(|blocks| {
-                let rows: Vec<usize> = blocks
-                    .iter()
-                    .flat_map(|&b| (b * nb)..((b + 1) * nb))
-                    .collect();
-                let take = |v: &[f64]| rows.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-                let base_cols: Vec<Vec<f64>> =
-                    lin.params[..n_base].iter().map(|c| take(c)).collect();
-                let cols: Vec<Vec<f64>> = usable
-                    .iter()
-                    .map(|&k| take(cand[k].as_ref().expect("usable")))
-                    .collect();
-                select::forward(&base_cols, &cols, &take(&r0), min_drop, opts.max_terms)
-                    .into_iter()
-                    .map(|i| usable[i])
-                    .collect()
-            })
-            .collect();
-        for p in &picks {
-            for &k in p {
-                counts[k] += 1;
-            }
-            let mut a = p.clone();
-            let mut b = chosen.clone();
-            a.sort_unstable();
-            b.sort_unstable();
-            if a == b {
-                same += 1;
-            }
-        }
-        let b = opts.resamples as f64;
-        let mut freq: Vec<(String, f64)> = (0..k_all)
-            .filter(|&k| counts[k] as f64 >= 0.05 * b)
-            .map(|k| (labels[k].clone(), counts[k] as f64 / b))
-            .collect();
-        freq.sort_by(|a, b| b.1.total_cmp(&a.1));
-        let term_freq: Vec<f64> = chosen.iter().map(|&k| counts[k] as f64 / b).collect();
-        (Some(same as f64 / b), freq, Some(term_freq))
+        let found = Found {
+            terms: &cur_terms,
+            values: &cur_fit.values(),
+            chosen: &chosen,
+            labels: &labels,
+            n_base,
+        };
+        stability::resample(&ctx, opts, &found, min_drop)?
     } else {
         (None, Vec::new(), None)
     };
