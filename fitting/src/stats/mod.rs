@@ -1,8 +1,8 @@
 //! The workspace's statistics. Here: the tests on residuals (Wald-Wolfowitz runs test
 //! stratified over sequences, lag-1 autocorrelation, Pearson correlation with its t-test) and
 //! the distribution quantiles the fits need (statrs, without its default features). In
-//! [`samples`]: moments, histograms, the two-sample Kolmogorov-Smirnov test and the first
-//! Wasserstein distance of samples, re-exported here.
+//! [`samples`]: moments, histograms, the two-sample Kolmogorov-Smirnov test, the first
+//! Wasserstein distance and Spearman's rank correlation of samples, re-exported here.
 //!
 //! One home: `fitting` holds every statistic of the workspace. `dem` and `continuum` do not
 //! depend on `fitting` (nor on each other); `dem` keeps only its mixing indices (IS, RSD,
@@ -12,7 +12,7 @@ mod samples;
 
 pub use samples::{
     Histogram, KsMethod, KsTest, StatsError, kolmogorov_q, ks_asymptotic_p, ks_two_sample,
-    mean_std, wasserstein1,
+    mean_std, spearman, wasserstein1,
 };
 
 use serde::Serialize;

@@ -44,6 +44,43 @@ pub fn mean_std(values: &[f64]) -> (f64, f64) {
     (mean, (ss / (n - 1) as f64).sqrt())
 }
 
+/// Ranks of `v` from 1, ties given their mean rank.
+fn ranks(v: &[f64]) -> Vec<f64> {
+    let mut idx: Vec<usize> = (0..v.len()).collect();
+    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+    let mut r = vec![0.0; v.len()];
+    let mut k = 0;
+    while k < idx.len() {
+        let mut e = k;
+        while e + 1 < idx.len() && v[idx[e + 1]] == v[idx[k]] {
+            e += 1;
+        }
+        for &i in &idx[k..=e] {
+            r[i] = 0.5 * (k + e) as f64 + 1.0;
+        }
+        k = e + 1;
+    }
+    r
+}
+
+/// Spearman's rank correlation of the pairs (None below 3 pairs or with no spread).
+pub fn spearman(pairs: &[(f64, f64)]) -> Option<f64> {
+    if pairs.len() < 3 {
+        return None;
+    }
+    let a = ranks(&pairs.iter().map(|p| p.0).collect::<Vec<_>>());
+    let b = ranks(&pairs.iter().map(|p| p.1).collect::<Vec<_>>());
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let cov: f64 = a.iter().zip(&b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+    if va <= 0.0 || vb <= 0.0 {
+        return None;
+    }
+    Some(cov / (va * vb).sqrt())
+}
+
 /// A histogram with equal bins `[lower + i w, lower + (i + 1) w)`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Histogram {
@@ -332,6 +369,15 @@ pub fn wasserstein1(a: &[f64], b: &[f64]) -> Result<f64, StatsError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn spearman_of_monotone_pairs_is_one() {
+        let p = [(0.1, 0.2), (0.3, 0.25), (0.2, 0.21), (0.5, 0.4)];
+        assert!((spearman(&p).unwrap() - 1.0).abs() < 1e-12);
+        let q: Vec<(f64, f64)> = p.iter().map(|&(a, b)| (a, -b)).collect();
+        assert!((spearman(&q).unwrap() + 1.0).abs() < 1e-12);
+        assert!(spearman(&p[..2]).is_none());
+    }
 
     #[test]
     fn moments_and_histogram() {

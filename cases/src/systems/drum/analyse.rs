@@ -18,6 +18,7 @@ use super::record::{DrumRecorder, MixSample, phase_fields};
 use crate::cli::predict::{TumblerInputs, TumblerPrediction, TumblerShear, tumbler};
 use dem::fields::measures::MassDistribution;
 use dem::fields::{Field2d, Snapshot};
+use fitting::stats::mean_std;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -124,18 +125,10 @@ pub struct DrumSummary {
 /// The drum's analysis errors.
 pub type AnalysisError = super::DrumError;
 
+/// Mean and sample standard deviation of the finite values.
 fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    let sd = if v.len() > 1 {
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
-    } else {
-        0.0
-    };
-    (m, sd)
+    let finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    mean_std(&finite)
 }
 
 /// Layer-pass statistics of a record (None before the table was built or with no pass).
@@ -589,199 +582,9 @@ pub fn analyse(
     })
 }
 
-/// The summary in words.
-pub fn summary_text(s: &DrumSummary) -> String {
-    let mut t = String::new();
-    let o = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.4}"));
-    let _ = writeln!(
-        t,
-        "drum `{}`: baffle {}; {} particles, {} wall particles; Fr = {:.4}; {} revolutions, {} replica(s)",
-        s.name,
-        s.baffle,
-        s.particles.0,
-        s.particles.1,
-        s.froude,
-        s.revolutions,
-        s.replicas.len()
-    );
-    for (k, r) in s.replicas.iter().enumerate() {
-        let _ = writeln!(
-            t,
-            "replica {k}: IS {:.4} -> {:.4} (asymptotic {:.4} +- {:.4}, level from revolution {:.2}); Lacey {:.4}, RSD {:.4}",
-            r.is_initial,
-            r.is_final,
-            r.is_asymptotic,
-            r.is_asymptotic_sd,
-            r.level_off_revolution,
-            r.lacey_final,
-            r.rsd_final
-        );
-        if let Some(p) = &r.passes {
-            let _ = writeln!(
-                t,
-                "  layer passes over {:.2} rotations: {:.3} per rotation; rotations per pass peak {:.3} (height {:.4}, FWHM {:.3}); {:.1} % without a pass",
-                p.rotations,
-                p.mean_passes_per_rotation,
-                p.peak_position,
-                p.peak_height,
-                p.fwhm,
-                100.0 * p.no_pass_fraction
-            );
-            let _ = writeln!(
-                t,
-                "  {} entry-to-entry intervals: mean {:.3} rotations, peak {:.3} (height {:.4}, FWHM {:.3})",
-                p.intervals,
-                p.interval_mean,
-                p.interval_peak_position,
-                p.interval_peak_height,
-                p.interval_fwhm
-            );
-        }
-        if let Some(l) = &r.layer {
-            let _ = writeln!(
-                t,
-                "  layer midpoint: delta_0 = {:.4e} m, gamma_dot_0 = {:.4} 1/s, beta_m = {:.2} deg, surface speed {:.4} m/s",
-                l.delta_0, l.gamma_dot_0, l.beta_m_deg, l.surface_speed
-            );
-        }
-    }
-    let _ = writeln!(
-        t,
-        "asymptotic IS {:.4} +- {:.4}; layer-pass peak height {:.4} +- {:.4} at {:.3} rotations per pass; entry-interval peak height {:.4} +- {:.4} at {:.3} rotations",
-        s.is_asymptotic.0,
-        s.is_asymptotic.1,
-        s.peak_height.0,
-        s.peak_height.1,
-        s.peak_position,
-        s.interval_peak_height.0,
-        s.interval_peak_height.1,
-        s.interval_peak_position
-    );
-    if let Some(th) = &s.theory_measured {
-        let _ = writeln!(
-            t,
-            "theory with the measured gamma_dot_0 = {:.4} 1/s: delta_0 = L (omega/gamma_dot_0)^1/2 = {:.4e} m, f_e = {:.4} 1/s, t_S = {} s, f_crit = {} 1/s",
-            th.gamma_dot_0,
-            th.delta_0,
-            th.f_e,
-            o(th.t_s),
-            o(th.f_crit)
-        );
-    }
-    if let Some(th) = &s.theory_eq32 {
-        let _ = writeln!(
-            t,
-            "theory with eq. 3.2 (measured beta_m): gamma_dot_0 = {:.4} 1/s, delta_0 = {:.4e} m, f_e = {:.4} 1/s",
-            th.gamma_dot_0, th.delta_0, th.f_e
-        );
-    }
-    let _ = writeln!(
-        t,
-        "measured f_e (layer passes per second) = {}, f_e / f_crit = {}",
-        o(s.f_e_measured),
-        o(s.f_e_over_f_crit_measured)
-    );
-    t
-}
-
-/// One row per sweep point: label, asymptotic IS, the peak height of the entry-interval
-/// distribution, f_e/f_crit; sorted by the asymptotic IS; with the Spearman rank
-/// correlation between peak height and asymptotic IS (Fig. 19 of the source: a higher
-/// peak, a higher IS).
-pub fn sweep_table(points: &[(String, &DrumSummary)]) -> (String, Option<f64>) {
-    let mut rows: Vec<(String, f64, f64, f64, f64, Option<f64>)> = points
-        .iter()
-        .map(|(l, s)| {
-            (
-                l.clone(),
-                s.is_asymptotic.0,
-                s.is_asymptotic.1,
-                s.interval_peak_height.0,
-                s.interval_peak_height.1,
-                s.f_e_over_f_crit_measured,
-            )
-        })
-        .collect();
-    rows.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let mut t = String::from(
-        "point                          IS_asymptotic        interval_peak_height f_e/f_crit\n",
-    );
-    for r in &rows {
-        let _ = writeln!(
-            t,
-            "{:<30} {:.4} +- {:.4}     {:.4} +- {:.4}     {}",
-            r.0,
-            r.1,
-            r.2,
-            r.3,
-            r.4,
-            r.5.map_or("-".into(), |x| format!("{x:.3}"))
-        );
-    }
-    let good: Vec<(f64, f64)> = rows
-        .iter()
-        .filter(|r| r.1.is_finite() && r.3.is_finite())
-        .map(|r| (r.3, r.1))
-        .collect();
-    let rho = spearman(&good);
-    if let Some(r) = rho {
-        let _ = writeln!(
-            t,
-            "Spearman rank correlation of peak height and asymptotic IS: {r:.3} ({} points)",
-            good.len()
-        );
-    }
-    (t, rho)
-}
-
-fn ranks(v: &[f64]) -> Vec<f64> {
-    let mut idx: Vec<usize> = (0..v.len()).collect();
-    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
-    let mut r = vec![0.0; v.len()];
-    let mut k = 0;
-    while k < idx.len() {
-        let mut e = k;
-        while e + 1 < idx.len() && v[idx[e + 1]] == v[idx[k]] {
-            e += 1;
-        }
-        for &i in &idx[k..=e] {
-            r[i] = 0.5 * (k + e) as f64 + 1.0;
-        }
-        k = e + 1;
-    }
-    r
-}
-
-/// Spearman's rank correlation of the pairs (None below 3 pairs or with no spread).
-pub fn spearman(pairs: &[(f64, f64)]) -> Option<f64> {
-    if pairs.len() < 3 {
-        return None;
-    }
-    let a = ranks(&pairs.iter().map(|p| p.0).collect::<Vec<_>>());
-    let b = ranks(&pairs.iter().map(|p| p.1).collect::<Vec<_>>());
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let cov: f64 = a.iter().zip(&b).map(|(x, y)| (x - ma) * (y - mb)).sum();
-    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
-    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
-    if va <= 0.0 || vb <= 0.0 {
-        return None;
-    }
-    Some(cov / (va * vb).sqrt())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn spearman_of_monotone_pairs_is_one() {
-        let p = [(0.1, 0.2), (0.3, 0.25), (0.2, 0.21), (0.5, 0.4)];
-        assert!((spearman(&p).unwrap() - 1.0).abs() < 1e-12);
-        let q: Vec<(f64, f64)> = p.iter().map(|&(a, b)| (a, -b)).collect();
-        assert!((spearman(&q).unwrap() + 1.0).abs() < 1e-12);
-        assert!(spearman(&p[..2]).is_none());
-    }
 
     #[test]
     fn the_layer_of_a_synthetic_field_is_found() {

@@ -10,12 +10,13 @@
 //! - [`build`]: the drum in the DEM engine (wall, baffles, fill);
 //! - [`record`]: what is kept of every sample ([`DrumRecorder`]);
 //! - [`analyse`]: the measures, the files and the summary ([`DrumSummary`]), and the
-//!   comparison of the points of a sweep ([`analyse::sweep_table`]).
+//!   comparison of the points of a sweep ([`report::sweep_table`]).
 
 pub mod analyse;
 pub mod build;
 pub mod case;
 pub mod record;
+pub mod report;
 mod resolve;
 
 pub use analyse::DrumSummary;
@@ -151,7 +152,7 @@ impl framework::System for Drum {
     }
 
     fn summary_text(s: &DrumSummary) -> String {
-        analyse::summary_text(s)
+        report::summary_text(s)
     }
 
     fn sweep_analysis(
@@ -163,7 +164,7 @@ impl framework::System for Drum {
             .iter()
             .map(|p| (format!("{}={}", p.key, p.label), p.summary))
             .collect();
-        let (text, _) = analyse::sweep_table(&rows);
+        let (text, _) = report::sweep_table(&rows);
         let path = dir.join("drum_sweep.txt");
         crate::fsutil::write_atomic(&path, text.as_bytes())
             .map_err(|source| DrumError::Write { path, source })?;

@@ -19,7 +19,7 @@
 
 use super::case::FiniteChuteCase;
 use super::record::{PROFILE_BIN, Recorder};
-use fitting::stats::{KsMethod, ks_two_sample};
+use fitting::stats::{KsMethod, ks_two_sample, mean_std};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -165,16 +165,6 @@ pub fn fractions(case: &FiniteChuteCase, rec: &Recorder, s: usize) -> Vec<f64> {
             }
         })
         .collect()
-}
-
-fn mean_std(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    if v.len() < 2 {
-        return (m, 0.0);
-    }
-    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, var.sqrt())
 }
 
 /// Bin centres (bin 1 first) [m].

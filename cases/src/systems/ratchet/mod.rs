@@ -16,10 +16,12 @@ pub mod build;
 pub mod case;
 pub mod record;
 mod resolve;
+pub mod sweep;
 
-pub use analyse::{RatchetSummary, SweepAnalysis, sweep_analysis};
+pub use analyse::RatchetSummary;
 pub use case::{RATCHET_TOML, RatchetCase};
 pub use record::RatchetRecorder;
+pub use sweep::{SweepAnalysis, sweep_analysis};
 
 use crate::framework::{self, CaseError, Control, Ctx, Schedule, Sizes, budget};
 use std::path::{Path, PathBuf};
@@ -196,14 +198,14 @@ impl framework::System for Ratchet {
             crate::fsutil::write_atomic(&p, bytes)
                 .map_err(|source| RatchetError::Write { path: p, source })
         };
-        write("ratchet_sweep.csv", analyse::sweep_csv(&a, key).as_bytes())?;
+        write("ratchet_sweep.csv", sweep::sweep_csv(&a, key).as_bytes())?;
         write(
             "ratchet_sweep.json",
             serde_json::to_string_pretty(&a)
                 .expect("the sweep analysis serialises")
                 .as_bytes(),
         )?;
-        Ok(Some(analyse::sweep_text(&a, key)))
+        Ok(Some(sweep::sweep_text(&a, key)))
     }
 }
 
