@@ -3,7 +3,11 @@
 
 #![allow(clippy::needless_range_loop)] // index loops over bins read more plainly here
 
-use dem::io::dump::{DumpError, ImportOptions, expand_pattern, parse_dump, read_dump, read_series};
+use dem::io::dump::{
+    DumpError, ImportOptions, ReadOptions, expand_pattern, parse_dump, parse_dump_with, read_dump,
+    read_series, read_series_with,
+};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 fn sample_dir() -> PathBuf {
@@ -169,11 +173,14 @@ fn err_of(text: &str) -> String {
 fn errors_name_file_line_and_field() {
     let head =
         "ITEM: TIMESTEP\n1\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp ff\n0 1\n0 1\n0 1\n";
-    // Missing radius column.
+    // Missing radius column and no radius per type: named at the first atom, with its type.
     let e = err_of(&format!(
         "{head}ITEM: ATOMS id type x y z vx vy vz\n1 1 0 0 0 0 0 0\n"
     ));
-    assert!(e.contains("bad.dump:9") && e.contains("radius"), "{e}");
+    assert!(
+        e.contains("bad.dump:10") && e.contains("atom type 1 has no radius"),
+        "{e}"
+    );
     // Bad number on line 11.
     let e = err_of(&format!(
         "{head}ITEM: ATOMS id type x y z vx vy vz radius\n1 1 0 0 0 0 0 0 0.1\n2 1 0 0 zz 0 0 0 0.1\n"
@@ -218,4 +225,165 @@ fn errors_name_file_line_and_field() {
     assert!(e.contains("bad.dump:1") && e.contains("ITEM:"), "{e}");
     let e = read_dump("/nonexistent/x.dump").unwrap_err().to_string();
     assert!(e.contains("/nonexistent/x.dump"), "{e}");
+}
+
+/// LIGGGHTS' averaging output: `id type z vx vy vz`, no x, y or radius.
+const DEPTH_ONLY: &str = "ITEM: TIMESTEP
+10
+ITEM: NUMBER OF ATOMS
+3
+ITEM: BOX BOUNDS pp pp ff
+0 0.04
+-0.01 0.01
+0 0.1
+ITEM: ATOMS id type z vx vy vz
+1 1 0.003 0.1 0 0
+2 2 0.007 0.2 0 0
+3 3 0.001 0 0 0
+";
+
+fn radii(pairs: &[(u32, f64)]) -> ReadOptions {
+    ReadOptions {
+        radius_of_type: pairs.iter().copied().collect::<BTreeMap<_, _>>(),
+    }
+}
+
+#[test]
+fn depth_only_dump_reads_with_a_radius_per_type_and_names_missing_axes() {
+    let opts = radii(&[(1, 0.001), (2, 0.002), (3, 0.0005)]);
+    let f = &parse_dump_with(DEPTH_ONLY, Path::new("avg.dump"), &opts).unwrap()[0];
+    assert_eq!(f.has_position, [false, false, true]);
+    assert_eq!(f.radius_column, None);
+    assert_eq!(f.radius, vec![0.001, 0.002, 0.0005]);
+    // Missing axes sit at the box mid-plane; z is the data.
+    assert_eq!(f.position[1], [0.02, 0.0, 0.007]);
+    let s = f.to_snapshot(&ImportOptions {
+        timestep_size: Some(1e-3),
+        ..Default::default()
+    });
+    s.unwrap().validate().unwrap();
+    f.require_position(2, "a depth profile").unwrap();
+    let e = f
+        .require_position(0, "strips along x")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("avg.dump:1:")
+            && e.contains("strips along x")
+            && e.contains("`x (or xu, xs)`")
+            && e.contains("id type z vx vy vz"),
+        "{e}"
+    );
+    // A type without a radius: named with file and line of its first atom.
+    let e = parse_dump_with(
+        DEPTH_ONLY,
+        Path::new("avg.dump"),
+        &radii(&[(1, 0.001), (2, 0.002)]),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            DumpError::NoRadius {
+                line: 12,
+                atom_type: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let m = e.to_string();
+    assert!(
+        m.starts_with("avg.dump:12:") && m.contains("types with a radius: 1, 2"),
+        "{m}"
+    );
+    // Radii out of range are refused before anything is read.
+    let e = parse_dump_with(DEPTH_ONLY, Path::new("avg.dump"), &radii(&[(1, -1.0)])).unwrap_err();
+    assert!(e.to_string().contains("1=-1"), "{e}");
+    // No position axis at all.
+    let e = err_of(&DEPTH_ONLY.replace(" z vx", " vx").replace(" 0.003 ", " "));
+    assert!(e.contains("bad.dump:9") && e.contains("a position"), "{e}");
+}
+
+#[test]
+fn a_radius_column_wins_over_the_radius_per_type() {
+    let text = DEPTH_ONLY
+        .replace("vz\n", "vz diameter\n")
+        .replace("0.1 0 0\n", "0.1 0 0 0.003\n")
+        .replace("0.2 0 0\n", "0.2 0 0 0.003\n")
+        .replace("0.001 0 0 0\n", "0.001 0 0 0 0.003\n");
+    let f = &parse_dump_with(&text, Path::new("d.dump"), &radii(&[(1, 0.009)])).unwrap()[0];
+    assert_eq!(f.radius_column.as_deref(), Some("diameter"));
+    assert_eq!(f.radius, vec![0.0015; 3]);
+}
+
+#[test]
+fn forces_are_read_when_present_and_need_all_three_columns() {
+    let text = DEPTH_ONLY
+        .replace("vz\n", "vz fx fy fz\n")
+        .replace("0.1 0 0\n", "0.1 0 0 1 2 3\n")
+        .replace("0.2 0 0\n", "0.2 0 0 4 5 6\n")
+        .replace("0.001 0 0 0\n", "0.001 0 0 0 -1 -2 -3.5\n");
+    let opts = radii(&[(1, 0.001), (2, 0.002), (3, 0.0005)]);
+    let f = &parse_dump_with(&text, Path::new("f.dump"), &opts).unwrap()[0];
+    assert_eq!(
+        f.force.as_deref(),
+        Some(&[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [-1.0, -2.0, -3.5]][..])
+    );
+    // Without force columns nothing changes.
+    let g = &parse_dump_with(DEPTH_ONLY, Path::new("f.dump"), &opts).unwrap()[0];
+    assert_eq!(g.force, None);
+    let e = parse_dump_with(&text.replace(" fy ", " fq "), Path::new("f.dump"), &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("f.dump:9") && e.contains("`fy"), "{e}");
+}
+
+fn gzip(bytes: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    enc.write_all(bytes).unwrap();
+    enc.finish().unwrap()
+}
+
+#[test]
+fn gzip_dumps_and_series_read_like_the_text_files() {
+    let d = tempfile::tempdir().unwrap();
+    let src = sample_dir();
+    let names = ["flow_767308.dump", "flow_769231.dump", "flow_771154.dump"];
+    for n in names {
+        let bytes = std::fs::read(src.join(n)).unwrap();
+        std::fs::write(d.path().join(format!("{n}.gz")), gzip(&bytes)).unwrap();
+    }
+    let plain = read_series(&[src.join("flow_*.dump")]).unwrap();
+    let packed = read_series(&[d.path().join("flow_*.dump.gz")]).unwrap();
+    assert_eq!(packed.len(), 3);
+    for (a, b) in plain.iter().zip(&packed) {
+        assert_eq!(
+            (a.timestep, &a.id, &a.position, &a.radius),
+            (b.timestep, &b.id, &b.position, &b.radius)
+        );
+    }
+    // Detected by the magic bytes, not the name; two gzip members read as one text (`cat
+    // a.gz b.gz`, as gunzip does).
+    let text = DEPTH_ONLY.as_bytes();
+    let (head, tail) = text.split_at(40);
+    let mut two = gzip(head);
+    two.extend(gzip(tail));
+    let p = d.path().join("avg.txt");
+    std::fs::write(&p, two).unwrap();
+    let opts = radii(&[(1, 0.001), (2, 0.002), (3, 0.0005)]);
+    let f = read_series_with(&[p.clone()], &opts).unwrap();
+    assert_eq!(f[0].len(), 3);
+    // A broken stream names the file and says it is gzip.
+    let mut bad = gzip(text);
+    bad.truncate(bad.len() / 2);
+    std::fs::write(&p, bad).unwrap();
+    let e = read_series_with(&[p.clone()], &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("avg.txt") && e.contains("gzip-compressed"),
+        "{e}"
+    );
 }
