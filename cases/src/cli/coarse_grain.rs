@@ -5,12 +5,13 @@
 //! [`crate::dataset`]; the coarse-graining in [`dem::fields`].
 
 use super::UsageError;
+use super::dump_import::{self, require_axis};
 use super::output::{print_json, table};
 use crate::dataset::{DatasetOptions, ErrorMethod, dataset_from_snapshots};
 use anyhow::Context;
 use clap::Args;
-use dem::fields::{Axis, Kernel, Snapshot};
-use dem::io::dump::{ImportOptions, read_series};
+use dem::fields::{Axis, Kernel, ProfileSpec, Snapshot};
+use dem::io::dump::{ImportOptions, ReadOptions, read_series_with};
 use std::path::PathBuf;
 
 /// Arguments of `segflow coarse-grain`.
@@ -33,6 +34,13 @@ the column `boundary` says in which fraction of a window's frames the bin lay wi
 of the base or of the surface (fits leave bins with a mean fraction >= 1/2 out by default).
 --initial makes the first snapshot alone the initial profile (a run dumped from its mixed
 start at t = 0).
+
+Dumps in other shapes: without x or y (LIGGGHTS' averaging output `id type z vx vy vz`:
+depth profiles need only --axis; --vtk, --initial and spatial-block errors need --flow-axis
+too), without radius (--radius-of-type 1=0.0005,2=0.001; a radius column wins), gzip files
+(by their magic bytes; `flow_*.dump.gz` works as a pattern). With `fx fy fz` columns the
+folder also gets forces.csv: per snapshot and bin the mean force [N] on the flowing, the
+small and the large particles (each weighted by the share of its volume in the bin).
 
 A time series (the bidisperse chute of docs/peers/liggghts_bidisperse, 201 dumps 0.05 s apart):
   segflow coarse-grain run/dumps_a/flow_*.dump --small-type 1 --wall-types 3 \
@@ -111,6 +119,11 @@ pub struct CoarseGrainArgs {
     /// Also write the snapshots as VTK files (`particles_NNNNNN.vtp` + `particles.pvd`) here.
     #[arg(long, value_name = "DIR")]
     pub vtk: Option<PathBuf>,
+    /// Radius per atom type for dumps without a `radius` (or `diameter`) column,
+    /// `TYPE=METRES`, comma-separated or repeated (`--radius-of-type 1=0.0005,2=0.001`); a
+    /// radius column in the dump wins.
+    #[arg(long, value_name = "TYPE=METRES", value_delimiter = ',', value_parser = dump_import::parse_radius_of_type)]
+    pub radius_of_type: Vec<(u32, f64)>,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -170,7 +183,42 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
     if let Some(t) = args.small_type.iter().find(|t| args.wall_types.contains(t)) {
         return Err(UsageError(format!("type {t} is both --small-type and --wall-types")).into());
     }
-    let frames = read_series(&args.dumps).context("reading the dump files")?;
+    let mut read = ReadOptions::default();
+    for &(t, r) in &args.radius_of_type {
+        if let Some(old) = read.radius_of_type.insert(t, r)
+            && old != r
+        {
+            return Err(UsageError(format!(
+                "--radius-of-type gives type {t} two radii ({old} and {r} m)"
+            ))
+            .into());
+        }
+    }
+    let frames = read_series_with(&args.dumps, &read).context("reading the dump files")?;
+    let (k, fk) = (args.axis.index(), args.flow_axis.index());
+    require_axis(&frames, k, "the depth profile along --axis")?;
+    if args.vtk.is_some() {
+        for a in 0..3 {
+            require_axis(&frames, a, "VTK output (--vtk)")?;
+        }
+    }
+    if args.initial {
+        require_axis(
+            &frames,
+            fk,
+            "the initial profile's spatial-block errors (strips along --flow-axis)",
+        )?;
+    }
+    // Single-snapshot windows with block errors are strips along the flow axis.
+    let flow_axis_missing = frames.iter().any(|f| !f.has_position[fk]);
+    if flow_axis_missing && args.errors == "blocks" && args.window.is_none() {
+        require_axis(
+            &frames,
+            fk,
+            "spatial-block errors of single-snapshot windows (strips along --flow-axis; give \
+             --window or --errors correlated)",
+        )?;
+    }
     let import = ImportOptions {
         wall_types: args.wall_types.clone(),
         timestep_size: args.timestep_size,
@@ -221,10 +269,52 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         },
         initial_snapshot: args.initial,
     };
-    let conv = dataset_from_snapshots(&snaps, &opts).context("building the dataset")?;
+    let conv = dataset_from_snapshots(&snaps, &opts).with_context(|| {
+        if flow_axis_missing {
+            format!(
+                "building the dataset (the dumps have no {} column: strips along --flow-axis \
+                 are not available)",
+                ["x", "y", "z"][fk]
+            )
+        } else {
+            "building the dataset".to_string()
+        }
+    })?;
+    if conv.spatial_blocks {
+        require_axis(
+            &frames,
+            fk,
+            "spatial-block errors of single-snapshot windows (strips along --flow-axis; give \
+             --window or --errors correlated)",
+        )?;
+    }
     conv.dataset
         .write(&args.out)
         .with_context(|| format!("writing the dataset to {}", args.out.display()))?;
+    let forces = if frames.iter().any(|f| f.force.is_some()) {
+        let mut spec = ProfileSpec::new(
+            args.axis,
+            conv.geometry.base,
+            conv.geometry.base + conv.geometry.height,
+            args.bins as usize,
+        );
+        spec.flow_axis = args.flow_axis;
+        spec.kernel = kernel;
+        let path = args.out.join("forces.csv");
+        let small: Vec<u32> = args.small_type.iter().map(|t| t - 1).collect();
+        dump_import::write_forces_csv(
+            &path,
+            &frames,
+            &snaps,
+            &spec,
+            &small,
+            conv.geometry.base,
+            args.t0,
+        )?;
+        Some(path)
+    } else {
+        None
+    };
     let ds = &conv.dataset;
     let times: Vec<f64> = conv.profiles.iter().map(|p| p.time - args.t0).collect();
     let summary = serde_json::json!({
@@ -246,6 +336,7 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         "boundary_bins": conv.boundary_bins,
         "initial_snapshot": args.initial,
         "dem_onset": conv.dem_onset,
+        "forces": forces.as_ref().map(|p| p.display().to_string()),
     });
     if args.json || !print {
         if print {
@@ -337,6 +428,10 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
             },
         ],
     ];
+    let mut rows = rows;
+    if let Some(p) = &forces {
+        rows.push(vec!["mean forces per bin".into(), p.display().to_string()]);
+    }
     print!("{}", table(&rows));
     println!("wrote {}", args.out.join("dataset.toml").display());
     Ok(summary)

@@ -18,6 +18,7 @@ mod dataout;
 pub mod demo;
 pub mod diagnose;
 pub mod discover;
+mod dump_import;
 pub mod fit;
 pub mod output;
 pub mod pegs;

@@ -35,6 +35,7 @@
 //! ```
 
 mod average;
+mod bin_mean;
 pub mod correlation;
 mod error;
 mod field2d;
@@ -48,6 +49,7 @@ pub use average::{
     AveragedProfile, Estimate, average, average_blocks, block_ranges, block_standard_error,
     default_blocks,
 };
+pub use bin_mean::bin_mean_vectors;
 pub use error::{FieldsError, Result};
 pub use field2d::{Field2d, Field2dSpec, field2d};
 pub use geometry::{Axis, sphere_column_volume, sphere_slab_volume, sphere_volume_below};
