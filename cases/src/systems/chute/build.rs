@@ -49,6 +49,9 @@ pub enum SetupError {
     /// The engine refused the set-up or failed while settling.
     #[error("DEM engine: {0}")]
     Dem(#[from] DemError),
+    /// The data file of `initial.from_data` cannot be read or does not fit the case.
+    #[error("initial.from_data: {0}")]
+    FromData(String),
 }
 
 /// The geometry derived from a case: where the base and the placement slab are.
@@ -207,7 +210,7 @@ fn place_base(case: &ChuteCase, rng: &mut ChaCha8Rng) -> Result<Vec<[f64; 3]>, S
 pub type Placement = (Vec<([f64; 3], u32)>, Geometry, Vec<[f64; 3]>);
 
 /// Initial state of one flowing sphere: position, velocity, angular velocity, species.
-type Start = ([f64; 3], [f64; 3], [f64; 3], u32);
+pub(super) type Start = ([f64; 3], [f64; 3], [f64; 3], u32);
 
 /// Places the flowing spheres without overlap, largest species first; returns
 /// `(position, species)`, the geometry and the base centres.
@@ -274,11 +277,11 @@ pub fn place_flowing(case: &ChuteCase, rng: &mut ChaCha8Rng) -> Result<Placement
 }
 
 /// A builder for the chute with the given flowing spheres (position, velocity, spin, species),
-/// base and gravity.
-fn builder(
+/// base spheres (centre, diameter) and gravity.
+pub(super) fn builder(
     case: &ChuteCase,
     geo: &Geometry,
-    base: &[[f64; 3]],
+    base: &[([f64; 3], f64)],
     flowing: &[Start],
     gravity: [f64; 3],
 ) -> Result<SystemBuilder, SetupError> {
@@ -316,11 +319,8 @@ fn builder(
         );
     }
     let bs = base_species(case);
-    for &p in base {
-        b.add_wall_sphere(
-            Sphere::new(p, 0.5 * case.base_diameter, base_mat).with_species(bs),
-            0,
-        );
+    for &(p, d) in base {
+        b.add_wall_sphere(Sphere::new(p, 0.5 * d, base_mat).with_species(bs), 0);
     }
     Ok(b)
 }
@@ -333,6 +333,7 @@ pub fn build_chute(
 ) -> Result<(System, Geometry), SetupError> {
     let mut rng = ChaCha8Rng::seed_from_u64(case.seed);
     let (placed, geo, base) = place_flowing(case, &mut rng)?;
+    let base: Vec<([f64; 3], f64)> = base.iter().map(|&p| (p, case.base_diameter)).collect();
     let mut flowing: Vec<Start> = placed
         .iter()
         .map(|&(p, s)| (p, [0.0; 3], [0.0; 3], s))

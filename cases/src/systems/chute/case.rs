@@ -136,6 +136,13 @@ pub struct RawInitial {
     /// Settling time under gravity normal to the base before the chute is tilted [s]
     /// (default 0.3).
     pub settle_time: Option<Spanned<f64>>,
+    /// Start from a LAMMPS/LIGGGHTS data file (`write_data`) instead of the random placement
+    /// and settling; path relative to the case file.
+    pub from_data: Option<Spanned<String>>,
+    /// Atom type of each species of `[[mixture.species]]`, in their order (default 1, 2, ...).
+    pub species_types: Option<Spanned<Vec<i64>>>,
+    /// Atom types that are the rough base: frozen wall particles (default: none).
+    pub wall_types: Option<Spanned<Vec<i64>>>,
 }
 
 /// `[run]`.
@@ -288,6 +295,20 @@ pub struct ChuteCase {
     pub d_large: f64,
     /// Run fit and diagnosis after the run.
     pub fit: bool,
+    /// Start from a data file (`initial.from_data`) instead of placement and settling.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub from_data: Option<FromData>,
+}
+
+/// `initial.from_data`: the initial state from a LAMMPS/LIGGGHTS data file.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FromData {
+    /// The file (relative paths resolved against the case file's folder).
+    pub path: std::path::PathBuf,
+    /// Atom type of each species, in the order of [`ChuteCase::species`].
+    pub species_types: Vec<u32>,
+    /// Atom types of the frozen base (wall particles).
+    pub wall_types: Vec<u32>,
 }
 
 impl ChuteCase {

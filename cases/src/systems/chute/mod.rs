@@ -17,6 +17,7 @@ pub mod analyse;
 pub mod binning;
 pub mod build;
 pub mod case;
+pub mod from_data;
 pub mod onset;
 pub mod plot;
 pub mod record;
@@ -158,10 +159,18 @@ impl framework::System for PeriodicChute {
             seed: case.seed + ctx.realisation as u64,
             ..case.clone()
         };
-        progress("placing and settling");
-        let (sys, geo) = build::build_chute(&ck, |f| {
-            progress(&format!("settling {:.0} %", 100.0 * f));
-        })?;
+        let (sys, geo) = match &ck.from_data {
+            Some(fd) => {
+                progress("reading the initial state");
+                from_data::build_from_data(&ck, fd)?
+            }
+            None => {
+                progress("placing and settling");
+                build::build_chute(&ck, |f| {
+                    progress(&format!("settling {:.0} %", 100.0 * f));
+                })?
+            }
+        };
         let mut rec = RecorderState::new(&ck, &sys, geo, earlier.first().map(|r| &r.binning))?;
         if Plan::new(case, sys.dt()).vtk_every > 0 {
             rec.write_vtk(case, &sys, ctx.dir)?;
