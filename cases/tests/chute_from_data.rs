@@ -186,10 +186,7 @@ fn files_and_keys_that_do_not_fit_the_case_are_refused() {
         e.contains("start.data") && e.contains("box.length") && e.contains("0.018"),
         "{e}"
     );
-    let e = build_err(keys, &|t| {
-        t.replace("bins = 4", "bins = 4")
-            .replace("[box]", "[box]\nheight = 0.5")
-    });
+    let e = build_err(keys, &|t| t.replace("[box]", "[box]\nheight = 0.5"));
     assert!(e.contains("box.height is 0.5"), "{e}");
     let e = build_err("from_data = \"start.data\"", &same);
     assert!(

@@ -9,13 +9,25 @@ fn t6s() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/data/data.t6s")
 }
 
+/// A value as the file writes it (17 significant digits).
+fn f(s: &str) -> f64 {
+    s.parse().unwrap()
+}
+
 #[test]
 fn liggghts_write_data_file_reads_with_box_types_and_velocities() {
     let d = read_data(t6s()).unwrap();
     assert_eq!(d.atoms.len(), 4374);
     assert_eq!(d.n_types, 2);
     assert_eq!(d.lo, [0.0; 3]);
-    assert_eq!(d.hi, [4.0000000000000001e-02, 0.02, 2.0000000000000001e-01]);
+    assert_eq!(
+        d.hi,
+        [
+            f("4.0000000000000001e-02"),
+            0.02,
+            f("2.0000000000000001e-01")
+        ]
+    );
     let count = |t: u32| d.atoms.iter().filter(|a| a.atom_type == t).count();
     assert_eq!((count(1), count(2)), (4212, 162));
     assert!(
@@ -27,16 +39,16 @@ fn liggghts_write_data_file_reads_with_box_types_and_velocities() {
     assert_eq!(d.atoms[0].id, 1);
     let a = d.atoms.iter().find(|a| a.id == 167).unwrap();
     assert_eq!(a.atom_type, 1);
-    assert_eq!(a.position[0], 1.1538845492942375e-02);
+    assert_eq!(a.position[0], f("1.1538845492942375e-02"));
     assert_eq!(
         a.velocity,
         [
-            -4.2944799080098144e-03,
-            1.2460744627454739e-03,
-            5.8977372477098881e-04
+            f("-4.2944799080098144e-03"),
+            f("1.2460744627454739e-03"),
+            f("5.8977372477098881e-04")
         ]
     );
-    assert_eq!(a.angular_velocity[1], -7.0883676479550948e+00);
+    assert_eq!(a.angular_velocity[1], f("-7.0883676479550948e+00"));
 }
 
 const SMALL: &str = "title line

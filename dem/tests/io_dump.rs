@@ -373,13 +373,13 @@ fn gzip_dumps_and_series_read_like_the_text_files() {
     let p = d.path().join("avg.txt");
     std::fs::write(&p, two).unwrap();
     let opts = radii(&[(1, 0.001), (2, 0.002), (3, 0.0005)]);
-    let f = read_series_with(&[p.clone()], &opts).unwrap();
+    let f = read_series_with(std::slice::from_ref(&p), &opts).unwrap();
     assert_eq!(f[0].len(), 3);
     // A broken stream names the file and says it is gzip.
     let mut bad = gzip(text);
     bad.truncate(bad.len() / 2);
     std::fs::write(&p, bad).unwrap();
-    let e = read_series_with(&[p.clone()], &opts)
+    let e = read_series_with(std::slice::from_ref(&p), &opts)
         .unwrap_err()
         .to_string();
     assert!(

@@ -196,7 +196,7 @@ impl Resolver<'_> {
                 ),
             ));
         }
-        let from_data = self.from_data(&raw, species.len())?;
+        let from_data = self.data_file_start(&raw, species.len())?;
         let settle_time = if from_data.is_some() {
             0.0
         } else {
@@ -258,7 +258,11 @@ impl Resolver<'_> {
 
     /// `initial.from_data` with `species_types` and `wall_types`: types from 1, one per
     /// species, no type both; no placement keys beside it, one realisation.
-    fn from_data(&self, raw: &RawCase, n_species: usize) -> Result<Option<FromData>, CaseError> {
+    fn data_file_start(
+        &self,
+        raw: &RawCase,
+        n_species: usize,
+    ) -> Result<Option<FromData>, CaseError> {
         let ini = &raw.initial;
         let Some(file) = &ini.from_data else {
             for (v, field) in [

@@ -172,8 +172,8 @@ pub(super) fn read_atoms(
                 )
             })?;
         let mut p = [0.0; 3];
-        for a in 0..3 {
-            p[a] = match cols.position[a] {
+        for (a, pa) in p.iter_mut().enumerate() {
+            *pa = match cols.position[a] {
                 Some((c, false)) => num(c)?,
                 Some((c, true)) => h.box_lo[a] + num(c)? * (h.box_hi[a] - h.box_lo[a]),
                 // Not in the dump: the box mid-plane (see `DumpFrame::has_position`).
