@@ -17,11 +17,117 @@
 //!   without any), which for a placed base is `base.diameter`, as before.
 
 use super::build::{Geometry, SetupError, Start, builder, tilted_gravity};
-use super::case::{ChuteCase, FromData};
+use super::case::{CaseError, ChuteCase, FromData, RawCase};
+use crate::framework::casefile::Fields;
 use dem::io::data::read_data;
+use std::path::Path;
+use toml::Spanned;
 
 /// Relative tolerance of the diameter, density and box checks.
 const REL: f64 = 1e-6;
+
+/// `initial.from_data` with `species_types` and `wall_types`: types from 1, one per
+/// species, no type both; no placement keys beside it, one realisation.
+pub(super) fn resolve(
+    f: &Fields<'_>,
+    raw: &RawCase,
+    n_species: usize,
+) -> Result<Option<FromData>, CaseError> {
+    let ini = &raw.initial;
+    let Some(file) = &ini.from_data else {
+        for (v, field) in [
+            (&ini.species_types, "initial.species_types"),
+            (&ini.wall_types, "initial.wall_types"),
+        ] {
+            if let Some(v) = v {
+                return Err(f.err(
+                    Some(v.span()),
+                    field,
+                    format!("{:?}", v.get_ref()),
+                    "only together with initial.from_data",
+                ));
+            }
+        }
+        return Ok(None);
+    };
+    for (v, field) in [
+        (&ini.packing, "initial.packing"),
+        (&ini.settle_time, "initial.settle_time"),
+    ] {
+        if let Some(v) = v {
+            return Err(f.err(
+                Some(v.span()),
+                field,
+                v.get_ref(),
+                "not with initial.from_data (the data file is the initial state: no \
+                 placement, no settling)",
+            ));
+        }
+    }
+    if let Some(r) = &raw.run.replicas
+        && *r.get_ref() != 1
+    {
+        return Err(f.err(
+            Some(r.span()),
+            "run.replicas",
+            r.get_ref(),
+            "1 with initial.from_data (every realisation would start from the same state)",
+        ));
+    }
+    let types = |v: &Spanned<Vec<i64>>, field: &str| -> Result<Vec<u32>, CaseError> {
+        v.get_ref()
+            .iter()
+            .map(|&t| {
+                u32::try_from(t)
+                    .ok()
+                    .filter(|&t| t >= 1)
+                    .ok_or_else(|| f.err(Some(v.span()), field, t, "atom types, integers >= 1"))
+            })
+            .collect()
+    };
+    let species_types = match &ini.species_types {
+        None => (1..=n_species as u32).collect(),
+        Some(v) => {
+            let t = types(v, "initial.species_types")?;
+            if t.len() != n_species {
+                return Err(f.err(
+                    Some(v.span()),
+                    "initial.species_types",
+                    format!("{} types", t.len()),
+                    &format!("one atom type per species ({n_species})"),
+                ));
+            }
+            t
+        }
+    };
+    let wall_types = match &ini.wall_types {
+        None => Vec::new(),
+        Some(v) => types(v, "initial.wall_types")?,
+    };
+    let spans = [&ini.species_types, &ini.wall_types]
+        .into_iter()
+        .flatten()
+        .map(|v| v.span())
+        .next_back()
+        .unwrap_or(file.span());
+    let mut seen = std::collections::BTreeSet::new();
+    for &t in species_types.iter().chain(&wall_types) {
+        if !seen.insert(t) {
+            return Err(f.err(
+                Some(spans),
+                "initial.species_types / initial.wall_types",
+                t,
+                "each atom type once (one species, or the base)",
+            ));
+        }
+    }
+    let dir = f.path.parent().unwrap_or(Path::new(""));
+    Ok(Some(FromData {
+        path: dir.join(file.get_ref()),
+        species_types,
+        wall_types,
+    }))
+}
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs())

@@ -196,7 +196,7 @@ impl Resolver<'_> {
                 ),
             ));
         }
-        let from_data = self.data_file_start(&raw, species.len())?;
+        let from_data = super::from_data::resolve(self, &raw, species.len())?;
         let settle_time = if from_data.is_some() {
             0.0
         } else {
@@ -254,108 +254,6 @@ impl Resolver<'_> {
             fit: raw.analysis.fit.unwrap_or(true),
             from_data,
         })
-    }
-
-    /// `initial.from_data` with `species_types` and `wall_types`: types from 1, one per
-    /// species, no type both; no placement keys beside it, one realisation.
-    fn data_file_start(
-        &self,
-        raw: &RawCase,
-        n_species: usize,
-    ) -> Result<Option<FromData>, CaseError> {
-        let ini = &raw.initial;
-        let Some(file) = &ini.from_data else {
-            for (v, field) in [
-                (&ini.species_types, "initial.species_types"),
-                (&ini.wall_types, "initial.wall_types"),
-            ] {
-                if let Some(v) = v {
-                    return Err(self.err(
-                        Some(v.span()),
-                        field,
-                        format!("{:?}", v.get_ref()),
-                        "only together with initial.from_data",
-                    ));
-                }
-            }
-            return Ok(None);
-        };
-        for (v, field) in [
-            (&ini.packing, "initial.packing"),
-            (&ini.settle_time, "initial.settle_time"),
-        ] {
-            if let Some(v) = v {
-                return Err(self.err(
-                    Some(v.span()),
-                    field,
-                    v.get_ref(),
-                    "not with initial.from_data (the data file is the initial state: no \
-                     placement, no settling)",
-                ));
-            }
-        }
-        if let Some(r) = &raw.run.replicas
-            && *r.get_ref() != 1
-        {
-            return Err(self.err(
-                Some(r.span()),
-                "run.replicas",
-                r.get_ref(),
-                "1 with initial.from_data (every realisation would start from the same state)",
-            ));
-        }
-        let types = |v: &Spanned<Vec<i64>>, field: &str| -> Result<Vec<u32>, CaseError> {
-            v.get_ref()
-                .iter()
-                .map(|&t| {
-                    u32::try_from(t).ok().filter(|&t| t >= 1).ok_or_else(|| {
-                        self.err(Some(v.span()), field, t, "atom types, integers >= 1")
-                    })
-                })
-                .collect()
-        };
-        let species_types = match &ini.species_types {
-            None => (1..=n_species as u32).collect(),
-            Some(v) => {
-                let t = types(v, "initial.species_types")?;
-                if t.len() != n_species {
-                    return Err(self.err(
-                        Some(v.span()),
-                        "initial.species_types",
-                        format!("{} types", t.len()),
-                        &format!("one atom type per species ({n_species})"),
-                    ));
-                }
-                t
-            }
-        };
-        let wall_types = match &ini.wall_types {
-            None => Vec::new(),
-            Some(v) => types(v, "initial.wall_types")?,
-        };
-        let spans = [&ini.species_types, &ini.wall_types]
-            .into_iter()
-            .flatten()
-            .map(|v| v.span())
-            .next_back()
-            .unwrap_or(file.span());
-        let mut seen = std::collections::BTreeSet::new();
-        for &t in species_types.iter().chain(&wall_types) {
-            if !seen.insert(t) {
-                return Err(self.err(
-                    Some(spans),
-                    "initial.species_types / initial.wall_types",
-                    t,
-                    "each atom type once (one species, or the base)",
-                ));
-            }
-        }
-        let dir = self.path.parent().unwrap_or(Path::new(""));
-        Ok(Some(FromData {
-            path: dir.join(file.get_ref()),
-            species_types,
-            wall_types,
-        }))
     }
 
     /// `system` (or its older spelling `case`) must be `periodic_chute`.
