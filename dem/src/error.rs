@@ -133,6 +133,16 @@ pub enum DemError {
         /// What is wrong and what is allowed.
         reason: String,
     },
+    /// An STL mesh file could not be read.
+    #[error("{path}: {location}: {reason}")]
+    MeshFile {
+        /// The file.
+        path: PathBuf,
+        /// Where: `line N` (ASCII), `facet N` (binary, 0-based) or `header`.
+        location: String,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
     /// An observer reported a failure and stopped the run.
     #[error("observer failed at step {step}")]
     Observer {

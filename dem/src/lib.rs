@@ -43,6 +43,7 @@ pub mod fields;
 pub mod integrate;
 pub mod io;
 pub mod material;
+pub mod mesh;
 pub mod observe;
 pub mod particles;
 pub mod setup;
@@ -56,6 +57,7 @@ pub use contact::{
 };
 pub use error::{DemError, Result};
 pub use material::{Material, MaterialId, MaterialTable};
+pub use mesh::{MeshWall, TriMesh};
 pub use observe::{CheckpointWriter, Energy, EnergyRecorder, Observer};
 pub use particles::{ParticleKind, Particles, Sphere};
 pub use system::{DEFAULT_PARALLEL_GRAIN, Parameters, System, SystemBuilder, WallMass};

@@ -142,6 +142,45 @@ impl Motion {
         }
     }
 
+    /// The reference position (at t = 0) of the point that is at `x` at time `t`: the
+    /// inverse of [`Motion::position`].
+    #[inline]
+    pub fn reference_position(&self, x: Vector3<f64>, t: f64) -> Vector3<f64> {
+        match *self {
+            Motion::Fixed => x,
+            Motion::Rotation {
+                origin,
+                axis,
+                angular_speed,
+            } => {
+                let r = Rotation3::from_axis_angle(&Unit::new_unchecked(axis), -angular_speed * t);
+                origin + r * (x - origin)
+            }
+            Motion::Sinusoidal {
+                direction,
+                amplitude,
+                frequency,
+                phase,
+            } => {
+                x - direction
+                    * (amplitude * (2.0 * std::f64::consts::PI * frequency * t + phase).sin())
+            }
+        }
+    }
+
+    /// A direction fixed in the moving body, `v0` at t = 0, at time `t`.
+    #[inline]
+    pub fn rotate(&self, v0: Vector3<f64>, t: f64) -> Vector3<f64> {
+        match *self {
+            Motion::Rotation {
+                axis,
+                angular_speed,
+                ..
+            } => Rotation3::from_axis_angle(&Unit::new_unchecked(axis), angular_speed * t) * v0,
+            _ => v0,
+        }
+    }
+
     /// Angular velocity of the rigid motion [rad/s].
     #[inline]
     pub fn angular_velocity(&self) -> Vector3<f64> {
