@@ -10,14 +10,21 @@
 //! bitwise identical to an uninterrupted one (the derived state, cell grids and the parallel
 //! partition, is recomputed deterministically).
 //!
+//! Systems with triangle-mesh walls write version [`CHECKPOINT_VERSION_MESH`], which adds the
+//! meshes and their contact histories after the plane histories (see `mesh`); both versions
+//! are read.
+//!
 //! Files: `codec` holds the little-endian byte writer and reader, `save` the layout
 //! written by [`System::checkpoint_bytes`], `restore` its reader and the checks of a restored
 //! state. The layout is read in the order it is written; a change to one side must be made
 //! to the other and bump [`CHECKPOINT_VERSION`] (the layout-fingerprint test fails otherwise).
 
 mod codec;
+mod mesh;
 mod restore;
 mod save;
+
+pub use mesh::CHECKPOINT_VERSION_MESH;
 
 use crate::error::{DemError, Result};
 use crate::system::System;

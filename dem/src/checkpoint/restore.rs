@@ -1,7 +1,7 @@
 //! Reading a checkpoint back, and the checks of the restored state.
 
 use super::codec::R;
-use super::{CHECKPOINT_VERSION, MAGIC, fnv1a};
+use super::{CHECKPOINT_VERSION, CHECKPOINT_VERSION_MESH, MAGIC, fnv1a};
 use crate::boundary::SimBox;
 use crate::contact::{ContactLaw, CoulombCap, NormalModel, RollingModel};
 use crate::detection::grid::Grid;
@@ -24,9 +24,10 @@ impl System {
             return Err(bad("not a segflow DEM checkpoint (bad magic)"));
         }
         let version = u32::from_le_bytes(data[16..20].try_into().expect("4 bytes"));
-        if version != CHECKPOINT_VERSION {
+        if version != CHECKPOINT_VERSION && version != CHECKPOINT_VERSION_MESH {
             return Err(bad(&format!(
-                "format version {version}, this build reads {CHECKPOINT_VERSION}"
+                "format version {version}, this build reads {CHECKPOINT_VERSION} and \
+                 {CHECKPOINT_VERSION_MESH}"
             )));
         }
         let payload = &data[20..data.len() - 8];
@@ -180,6 +181,11 @@ impl System {
         list.plastic = r.vec("plastic memory", 32, |r| r.plastic())?;
         let plane_spring = r.vec("plane springs", 24, |r| r.v3())?;
         let plane_plastic = r.vec("plane plastic memory", 32, |r| r.plastic())?;
+        let (meshes, mesh_contacts) = if version == CHECKPOINT_VERSION_MESH {
+            super::mesh::restore(&mut r, n, nm)?
+        } else {
+            (Vec::new(), vec![Vec::new(); n])
+        };
         if r.pos != payload.len() {
             let tail = r.vec("removed-id table", 4, |r| r.u32())?;
             index_of_id.extend(tail);
@@ -228,6 +234,8 @@ impl System {
             ref_pos,
             plane_spring,
             plane_plastic,
+            meshes,
+            mesh_contacts,
             index_of_id,
             n_builds,
             wall_work,

@@ -110,6 +110,9 @@ impl System {
         self.plane_spring.iter().for_each(|v| w.v3(v));
         w.len(self.plane_plastic.len());
         self.plane_plastic.iter().for_each(|m| w.plastic(m));
+        if !self.meshes.is_empty() {
+            super::mesh::save(self, &mut w);
+        }
         // ids of removed particles: the id table is longer than the particle list; its
         // tail follows (absent when nothing was removed, so such files are unchanged)
         if self.index_of_id.len() > p.len() {
@@ -119,7 +122,12 @@ impl System {
         let payload = w.0;
         let mut out = Vec::with_capacity(payload.len() + 32);
         out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
+        let version = if self.meshes.is_empty() {
+            CHECKPOINT_VERSION
+        } else {
+            super::CHECKPOINT_VERSION_MESH
+        };
+        out.extend_from_slice(&version.to_le_bytes());
         out.extend_from_slice(&payload);
         out.extend_from_slice(&fnv1a(&payload).to_le_bytes());
         out

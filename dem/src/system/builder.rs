@@ -11,6 +11,7 @@ use crate::detection::verlet::{self, PairList, Partition};
 use crate::error::{DemError, Result, invalid};
 use crate::integrate::{DEFAULT_RAYLEIGH_FRACTION, rayleigh_time};
 use crate::material::{Material, MaterialId, MaterialTable};
+use crate::mesh::MeshWall;
 use crate::particles::{ParticleKind, Particles, Sphere};
 use crate::walls::{Motion, MotionId, Plane};
 use nalgebra::Vector3;
@@ -66,6 +67,7 @@ pub struct SystemBuilder<N = NormalModel, R = RollingModel> {
     law: ContactLaw<N, R>,
     gravity: V3,
     planes: Vec<Plane>,
+    meshes: Vec<MeshWall>,
     motions: Vec<Motion>,
     spheres: Vec<(Sphere, ParticleKind)>,
     dt: Option<f64>,
@@ -104,6 +106,7 @@ impl<N: NormalForce, R: RollingResistance> SystemBuilder<N, R> {
             law,
             gravity: V3::zeros(),
             planes: Vec::new(),
+            meshes: Vec::new(),
             motions: vec![Motion::Fixed],
             spheres: Vec::new(),
             dt: None,
@@ -202,6 +205,12 @@ impl<N: NormalForce, R: RollingResistance> SystemBuilder<N, R> {
         self
     }
 
+    /// Adds a triangle-mesh wall (validated at `build`: material, motion).
+    pub fn add_mesh(&mut self, m: MeshWall) -> &mut Self {
+        self.meshes.push(m);
+        self
+    }
+
     /// Adds a free sphere; returns its stable id.
     pub fn add_sphere(&mut self, s: Sphere) -> u64 {
         self.spheres.push((s, ParticleKind::Free));
@@ -255,6 +264,9 @@ impl<N: NormalForce, R: RollingResistance> SystemBuilder<N, R> {
         }
         for (k, p) in self.planes.iter().enumerate() {
             p.validate(k, self.materials.len())?;
+        }
+        for (k, m) in self.meshes.iter().enumerate() {
+            m.validate(k, self.materials.len())?;
         }
         let n = self.spheres.len();
         let mut p = Particles::default();
@@ -402,6 +414,8 @@ impl<N: NormalForce, R: RollingResistance> SystemBuilder<N, R> {
             } else {
                 Vec::new()
             },
+            meshes: self.meshes,
+            mesh_contacts: vec![Vec::new(); n],
             n_builds: 0,
             wall_work: 0.0,
             initial_energy: 0.0,

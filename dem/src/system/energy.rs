@@ -69,6 +69,23 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
                 }
             }
         }
+        for (k, cs) in self.mesh_contacts.iter().enumerate() {
+            for c in cs {
+                if c.overlap > 0.0 {
+                    let pm = self
+                        .materials
+                        .pair(p.material[k], self.meshes[c.mesh as usize].material);
+                    e.elastic += contact::contact_elastic_energy(
+                        &self.law,
+                        pm,
+                        p.radius[k],
+                        c.overlap,
+                        &c.spring,
+                        self.law.normal.keeps_memory().then_some(&c.plastic),
+                    );
+                }
+            }
+        }
         e
     }
 

@@ -9,6 +9,9 @@ use crate::contact::{
 use crate::detection::verlet::BLOCK;
 use crate::integrate;
 use crate::material::{MaterialId, MaterialTable, PairMaterial};
+use crate::mesh::MeshWall;
+use crate::mesh::contact::{self as mesh_contact, MeshContact, Scratch};
+use crate::mesh::geometry::Touch;
 use crate::particles::ParticleKind;
 use crate::walls::Plane;
 use nalgebra::Vector3;
@@ -22,6 +25,8 @@ pub(super) struct Report {
     pub bad_pair: u64,
     /// First particle over the overlap guard against a plane.
     pub bad_plane: u64,
+    /// First particle over the overlap guard against a mesh.
+    pub bad_mesh: u64,
     /// First particle with a non-finite force or velocity.
     pub non_finite: u64,
 }
@@ -30,15 +35,20 @@ impl Report {
     pub const NONE: Report = Report {
         bad_pair: u64::MAX,
         bad_plane: u64::MAX,
+        bad_mesh: u64::MAX,
         non_finite: u64::MAX,
     };
     pub fn any(&self) -> bool {
-        self.bad_pair != u64::MAX || self.bad_plane != u64::MAX || self.non_finite != u64::MAX
+        self.bad_pair != u64::MAX
+            || self.bad_plane != u64::MAX
+            || self.bad_mesh != u64::MAX
+            || self.non_finite != u64::MAX
     }
     pub fn merge(a: Report, b: Report) -> Report {
         Report {
             bad_pair: a.bad_pair.min(b.bad_pair),
             bad_plane: a.bad_plane.min(b.bad_plane),
+            bad_mesh: a.bad_mesh.min(b.bad_mesh),
             non_finite: a.non_finite.min(b.non_finite),
         }
     }
@@ -66,6 +76,8 @@ pub(super) struct Fixed<'a, N, R> {
     pub overlap_limit: f64,
     /// Whether the normal model keeps per-contact memory.
     pub plastic: bool,
+    /// The triangle-mesh walls.
+    pub meshes: &'a [MeshWall],
 }
 
 /// Read-only data of one force pass: the segment's fixed data, the positions and the plane
@@ -73,6 +85,8 @@ pub(super) struct Fixed<'a, N, R> {
 pub(super) struct Ctx<'a, N, R> {
     pub pos: &'a [V3],
     pub plane_state: &'a [(Plane, V3, V3)],
+    /// Time of this pass (the walls' state) [s].
+    pub time: f64,
     pub fixed: &'a Fixed<'a, N, R>,
 }
 
@@ -212,6 +226,8 @@ pub(super) struct RangeMut<'a> {
     pub plastic: &'a mut [PlasticMemory],
     pub plane_spring: &'a mut [V3],
     pub plane_plastic: &'a mut [PlasticMemory],
+    /// Mesh contacts of the range's particles.
+    pub mesh_contacts: &'a mut [Vec<MeshContact>],
     pub work: &'a mut [f64],
     /// The range's cross pairs (list indices) and the index of the first one's buffer slot.
     pub cross: &'a [u32],
@@ -241,6 +257,7 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
     }
     let mut cursor = 0usize;
     let half = 0.5 * ctx.dt;
+    let mut ms = MeshScratch::default();
     let end = rg.end;
     for i in s..end {
         let li = i - s;
@@ -347,6 +364,9 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
                 // power delivered by a moving plane
                 rg.work[i / BLOCK - s / BLOCK] += cf.force.dot(pv);
             }
+            if !ctx.meshes.is_empty() {
+                mesh_pass(ctx, rg, i, &mut ms, &mut rep);
+            }
             rg.force[li] += ctx.gravity * ctx.mass[i];
             if kick {
                 integrate::half_kick(
@@ -372,4 +392,77 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
         }
     }
     rep
+}
+
+/// Scratch space of the mesh contacts of one range.
+#[derive(Default)]
+struct MeshScratch {
+    search: Scratch,
+    touches: Vec<Touch>,
+    next: Vec<MeshContact>,
+    used: Vec<bool>,
+}
+
+/// The mesh contacts of free particle `i` (in range `rg`): search in each mesh's reference
+/// frame at `ctx.time`, carry the histories, evaluate the contact law as for a plane (R* = R,
+/// m* = m) with the wall velocity at the contact point, and add the wall's power.
+fn mesh_pass<N: NormalForce, R: RollingResistance>(
+    ctx: &Ctx<'_, N, R>,
+    rg: &mut RangeMut<'_>,
+    i: usize,
+    ms: &mut MeshScratch,
+    rep: &mut Report,
+) {
+    let li = i - rg.start;
+    let (x, r) = (ctx.pos[i], ctx.radius[i]);
+    let (v, w) = (rg.vel[li], rg.omega[li]);
+    let old = &rg.mesh_contacts[li];
+    ms.touches.clear();
+    ms.next.clear();
+    ms.used.clear();
+    ms.used.resize(old.len(), false);
+    for (im, mw) in ctx.meshes.iter().enumerate() {
+        let xr = mw.motion.reference_position(x, ctx.time);
+        let first = ms.touches.len();
+        mesh_contact::find(&mw.mesh, xr, r, &mut ms.search, &mut ms.touches);
+        mesh_contact::carry(
+            im as u32,
+            &mw.mesh,
+            &ms.touches[first..],
+            old,
+            &mut ms.used,
+            &mut ms.next,
+        );
+    }
+    let m = 1.0 / ctx.icm[i];
+    for (c, t) in ms.next.iter_mut().zip(&ms.touches) {
+        let mw = &ctx.meshes[c.mesh as usize];
+        let motion = &mw.motion;
+        let n = motion.rotate(t.normal, ctx.time);
+        let p = motion.position(t.point, ctx.time);
+        let v_wall = motion.velocity(p, ctx.time);
+        let mut g = ContactGeometry::sphere_plane(n, t.dist, r, m, v, w, v_wall);
+        g.relative_spin = w - motion.angular_velocity();
+        c.overlap = g.overlap;
+        if g.overlap > ctx.overlap_limit * r && (i as u64) < rep.bad_mesh {
+            rep.bad_mesh = i as u64;
+        }
+        let pm = ctx.materials.pair(ctx.mat[i], mw.material);
+        let history = ContactHistory {
+            spring: &mut c.spring,
+            plastic: if ctx.plastic {
+                Some(&mut c.plastic)
+            } else {
+                None
+            },
+        };
+        let cf = contact::evaluate(ctx.law, pm, &g, history, ctx.hist_dt);
+        rg.force[li] += cf.force;
+        rg.torque[li] += cf.torque_i;
+        // power delivered by the moving mesh at the contact point
+        rg.work[i / BLOCK - rg.start / BLOCK] += cf.force.dot(&v_wall);
+    }
+    let slot = &mut rg.mesh_contacts[li];
+    slot.clear();
+    slot.extend_from_slice(&ms.next);
 }

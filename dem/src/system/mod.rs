@@ -49,6 +49,8 @@ use crate::detection::grid::Grid;
 use crate::detection::verlet::{BLOCK, PairList, Partition};
 use crate::error::{DemError, Result};
 use crate::material::MaterialTable;
+use crate::mesh::MeshWall;
+use crate::mesh::contact::MeshContact;
 use crate::observe::Observer;
 use crate::particles::Particles;
 use crate::walls::{Motion, Plane};
@@ -77,6 +79,10 @@ pub struct System<N = NormalModel, R = RollingModel> {
     pub(crate) ref_pos: Vec<V3>,
     pub(crate) plane_spring: Vec<V3>,
     pub(crate) plane_plastic: Vec<PlasticMemory>,
+    /// Triangle-mesh walls.
+    pub(crate) meshes: Vec<MeshWall>,
+    /// Per particle: its mesh contacts (histories), in acceptance order.
+    pub(crate) mesh_contacts: Vec<Vec<MeshContact>>,
     pub(crate) index_of_id: Vec<u32>,
     pub(crate) n_builds: u64,
     pub(crate) wall_work: f64,
@@ -159,6 +165,16 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
     /// The plane walls.
     pub fn planes(&self) -> &[Plane] {
         &self.planes
+    }
+
+    /// The triangle-mesh walls.
+    pub fn meshes(&self) -> &[MeshWall] {
+        &self.meshes
+    }
+
+    /// The mesh contacts of internal particle `k` (triangle, normal, overlap, history).
+    pub fn mesh_contacts(&self, k: usize) -> &[MeshContact] {
+        &self.mesh_contacts[k]
     }
 
     /// Number of neighbour-list builds so far (the initial one included).
@@ -317,6 +333,21 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             return Err(DemError::ExcessiveOverlap {
                 id_a: self.p.id[i],
                 id_b: self.p.id[j],
+                ratio,
+                limit: self.params.overlap_limit,
+                step: self.step,
+                time: self.time,
+            });
+        }
+        if r.bad_mesh != u64::MAX {
+            let k = r.bad_mesh as usize;
+            let ratio = self.mesh_contacts[k]
+                .iter()
+                .map(|c| c.overlap / self.p.radius[k])
+                .fold(f64::MIN, f64::max);
+            return Err(DemError::ExcessiveOverlap {
+                id_a: self.p.id[k],
+                id_b: u64::MAX,
                 ratio,
                 limit: self.params.overlap_limit,
                 step: self.step,

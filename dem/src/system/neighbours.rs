@@ -61,6 +61,13 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
                             .collect();
                     }
                 }
+                if !self.meshes.is_empty() {
+                    let mut old = std::mem::take(&mut self.mesh_contacts);
+                    self.mesh_contacts = perm
+                        .iter()
+                        .map(|&o| std::mem::take(&mut old[o as usize]))
+                        .collect();
+                }
                 for k in 0..n {
                     self.index_of_id[self.p.id[k] as usize] = k as u32;
                 }

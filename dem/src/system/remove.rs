@@ -89,6 +89,11 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
                 self.plane_plastic = plane_rows(&self.plane_plastic, &kept, np);
             }
         }
+        let mut old_mc = std::mem::take(&mut self.mesh_contacts);
+        self.mesh_contacts = kept
+            .iter()
+            .map(|&o| std::mem::take(&mut old_mc[o as usize]))
+            .collect();
         for (k, &id) in self.p.id.iter().enumerate() {
             self.index_of_id[id as usize] = k as u32;
         }

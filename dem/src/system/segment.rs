@@ -9,6 +9,7 @@ use crate::contact::{ContactForce, ContactHistory, NormalForce, PlasticMemory, R
 use crate::detection::verlet::{BLOCK, Partition};
 use crate::error::Result;
 use crate::integrate;
+use crate::mesh::contact::MeshContact;
 use crate::particles::ParticleKind;
 use crate::team::{Barrier, PoisonOnPanic, Shared};
 use crate::walls::{Motion, Plane};
@@ -49,6 +50,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             plastic_mem: Shared::new(&mut self.list.plastic),
             plane_spring: Shared::new(&mut self.plane_spring),
             plane_plastic: Shared::new(&mut self.plane_plastic),
+            mesh_contacts: Shared::new(&mut self.mesh_contacts),
             cross_buf: Shared::new(&mut self.cross_buf),
             block_work: Shared::new(&mut self.block_work),
             fixed: Fixed {
@@ -70,6 +72,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
                 hist_dt: if kick { self.params.dt } else { 0.0 },
                 overlap_limit: self.params.overlap_limit,
                 plastic,
+                meshes: &self.meshes,
             },
             refp: &p.reference_position,
             image: &p.image,
@@ -153,7 +156,7 @@ impl Default for Slot {
 /// | --- | --- | --- |
 /// | drift | position, velocity, angular velocity | own force, torque |
 /// | A (cross pairs) | springs and cross slots of an equal share of the cross pairs | all positions and velocities |
-/// | B (own pairs) | force, torque, velocity, angular velocity, springs, plane springs, block work | own positions, all cross slots |
+/// | B (own pairs) | force, torque, velocity, angular velocity, springs, plane springs, mesh contacts, block work | own positions, all cross slots |
 ///
 /// with a barrier after each pass, so no element is written in a pass in which another
 /// thread reads it. After the barrier that ends pass B, thread 0 reads all block work, which
@@ -169,6 +172,7 @@ struct Team<'a, N, R> {
     plastic_mem: Shared<'a, PlasticMemory>,
     plane_spring: Shared<'a, V3>,
     plane_plastic: Shared<'a, PlasticMemory>,
+    mesh_contacts: Shared<'a, Vec<MeshContact>>,
     cross_buf: Shared<'a, Option<ContactForce>>,
     block_work: Shared<'a, f64>,
     fixed: Fixed<'a, N, R>,
@@ -254,10 +258,10 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                 (*pl, pt, v)
             }));
             // SAFETY: pass A, see `Team`; barrier below.
-            let rep_a = unsafe { self.pass_a(t, &plane_state) };
+            let rep_a = unsafe { self.pass_a(t, &plane_state, time) };
             self.barrier.wait();
             // SAFETY: pass B, see `Team`; barrier below.
-            let rep_b = unsafe { self.pass_b(t, &plane_state) };
+            let rep_b = unsafe { self.pass_b(t, &plane_state, time) };
             self.slot(t).report = Report::merge(rep_a, rep_b);
             self.barrier.wait();
             let mut report = Report::NONE;
@@ -279,11 +283,12 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
     ///
     /// # Safety
     /// No thread writes positions until the caller's next barrier.
-    unsafe fn ctx<'b>(&'b self, plane_state: &'b [(Plane, V3, V3)]) -> Ctx<'b, N, R> {
+    unsafe fn ctx<'b>(&'b self, plane_state: &'b [(Plane, V3, V3)], time: f64) -> Ctx<'b, N, R> {
         Ctx {
             // SAFETY: the caller's promise.
             pos: unsafe { self.pos.all() },
             plane_state,
+            time,
             fixed: &self.fixed,
         }
     }
@@ -364,7 +369,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
     ///
     /// # Safety
     /// Pass A of the discipline of [`Team`].
-    unsafe fn pass_a(&self, t: usize, plane_state: &[(Plane, V3, V3)]) -> Report {
+    unsafe fn pass_a(&self, t: usize, plane_state: &[(Plane, V3, V3)], time: f64) -> Report {
         let part = self.part;
         let (nc, nt) = (part.cross.len(), self.slots.len());
         let (c0, c1) = (nc * t / nt, nc * (t + 1) / nt);
@@ -376,7 +381,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
         // share's pairs and its cross slots are written only by this thread.
         let (ctx, vel, omega, buf) = unsafe {
             (
-                self.ctx(plane_state),
+                self.ctx(plane_state, time),
                 self.vel.all(),
                 self.omega.all(),
                 self.cross_buf.range_mut(c0, c1),
@@ -404,7 +409,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
     ///
     /// # Safety
     /// Pass B of the discipline of [`Team`].
-    unsafe fn pass_b(&self, t: usize, plane_state: &[(Plane, V3, V3)]) -> Report {
+    unsafe fn pass_b(&self, t: usize, plane_state: &[(Plane, V3, V3)], time: f64) -> Report {
         let part = self.part;
         let (a, b) = part.ranges[t];
         let (p0, p1) = (
@@ -416,7 +421,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
         // are read-only in pass B.
         let (ctx, buf, mut rg) = unsafe {
             (
-                self.ctx(plane_state),
+                self.ctx(plane_state, time),
                 self.cross_buf.all(),
                 RangeMut {
                     start: a,
@@ -438,6 +443,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                     } else {
                         self.plane_plastic.range_mut(0, 0)
                     },
+                    mesh_contacts: self.mesh_contacts.range_mut(a, b),
                     work: self.block_work.range_mut(a / BLOCK, b.div_ceil(BLOCK)),
                     cross: &part.cross[part.cross_start[t]..part.cross_start[t + 1]],
                     cross0: part.cross_start[t],
