@@ -45,14 +45,18 @@ pub fn parse_stl(path: &Path, bytes: &[u8]) -> Result<Vec<[V3; 3]>> {
     let head = bytes.iter().skip_while(|b| b.is_ascii_whitespace());
     let is_ascii = head.take(5).copied().eq(b"solid".iter().copied());
     if is_ascii {
-        let text = std::str::from_utf8(bytes).map_err(|e| {
-            let line = 1 + bytes[..e.valid_up_to()]
-                .iter()
-                .filter(|&&b| b == b'\n')
-                .count();
-            err(path, format!("line {line}"), "not UTF-8 text")
-        })?;
-        return parse_ascii(path, text);
+        match std::str::from_utf8(bytes) {
+            Ok(text) => return parse_ascii(path, text),
+            // binary headers may start with `solid` too: then the length check below speaks
+            Err(_) if bytes.len() >= 84 => {}
+            Err(e) => {
+                let line = 1 + bytes[..e.valid_up_to()]
+                    .iter()
+                    .filter(|&&b| b == b'\n')
+                    .count();
+                return Err(err(path, format!("line {line}"), "not UTF-8 text"));
+            }
+        }
     }
     if bytes.len() < 84 {
         return Err(err(
