@@ -522,3 +522,49 @@ fn mesh_runs_are_thread_count_independent_and_restart_bitwise() {
     );
     assert_eq!(r.energy(), a.energy());
 }
+
+/// The mesh at time t as legacy VTK, read back by an independent reader.
+#[test]
+fn mesh_vtk_output_reads_back() {
+    use vtkio::model::{DataSet, IOBuffer, Piece, VertexNumbers};
+    let cube = TriMesh::read_stl(data("cube_ascii.stl")).unwrap();
+    let wall = MeshWall::new(cube, 0).with_motion(Motion::Rotation {
+        origin: V3::zeros(),
+        axis: V3::new(0.0, 0.0, 1.0),
+        angular_speed: std::f64::consts::FRAC_PI_2,
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cube.vtk");
+    wall.write_vtk(&path, 1.0).unwrap();
+    let vtk = vtkio::Vtk::import(&path).unwrap();
+    let DataSet::PolyData { pieces, .. } = vtk.data else {
+        panic!("not poly data")
+    };
+    let Piece::Inline(p) = &pieces[0] else {
+        panic!("not inline")
+    };
+    let IOBuffer::F64(pts) = &p.points else {
+        panic!("points not f64: {:?}", p.points)
+    };
+    let expect = wall.vertices_at(1.0);
+    assert_eq!(pts.len(), 3 * expect.len());
+    for (k, v) in expect.iter().enumerate() {
+        assert_eq!(&pts[3 * k..3 * k + 3], v.as_slice());
+    }
+    // a quarter turn: (1, 0, z) went to (0, 1, z)
+    assert!(
+        expect
+            .iter()
+            .any(|v| (v - V3::new(0.0, 1.0, 1.0)).norm() < 1e-15)
+    );
+    let polys = p.polys.as_ref().expect("triangles");
+    let (n, conn) = match polys {
+        VertexNumbers::Legacy {
+            num_cells,
+            vertices,
+        } => (*num_cells as usize, vertices.len()),
+        VertexNumbers::XML { offsets, .. } => (offsets.len(), 0),
+    };
+    assert_eq!(n, 12);
+    assert!(conn == 0 || conn == 48);
+}

@@ -165,3 +165,94 @@ pub(crate) fn carry(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mesh(v: &[[f64; 3]], t: &[[u32; 3]]) -> TriMesh {
+        TriMesh::new(v.iter().map(|&p| V3::from(p)).collect(), t.to_vec()).unwrap()
+    }
+
+    fn contacts(m: &TriMesh, x: [f64; 3], r: f64) -> Vec<Touch> {
+        let mut out = Vec::new();
+        find(m, V3::from(x), r, &mut Scratch::default(), &mut out);
+        out
+    }
+
+    const SQUARE: [[f64; 3]; 4] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+
+    #[test]
+    fn flat_square_gives_one_contact_even_on_its_diagonal() {
+        let m = mesh(&SQUARE, &[[0, 1, 2], [0, 2, 3]]);
+        for x in [[0.5, 0.5, 0.05], [0.3, 0.3, -0.05], [0.7, 0.2, 0.05]] {
+            let c = contacts(&m, x, 0.1);
+            assert_eq!(c.len(), 1, "{x:?}: {c:?}");
+            assert_eq!(c[0].normal.z.abs(), 1.0);
+            assert!((c[0].dist - 0.05).abs() < 1e-15);
+        }
+        // beyond the boundary edge x = 1: a real edge contact
+        let c = contacts(&m, [1.05, 0.5, 0.0], 0.1);
+        assert_eq!(c.len(), 1);
+        assert_eq!(c[0].feature, Feature::Edge(1));
+        assert!((c[0].normal - V3::new(1.0, 0.0, 0.0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn concave_corner_gives_one_contact_per_face() {
+        let mut v = SQUARE.to_vec();
+        v.extend([[0.0, 1.0, 1.0], [0.0, 0.0, 1.0]]);
+        let m = mesh(&v, &[[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5]]);
+        let c = contacts(&m, [0.05, 0.5, 0.05], 0.1);
+        assert_eq!(c.len(), 2, "{c:?}");
+        assert!(c.iter().all(|t| t.feature == Feature::Face));
+        assert!(c.iter().any(|t| t.normal == V3::new(0.0, 0.0, 1.0)));
+        assert!(c.iter().any(|t| t.normal.x.abs() == 1.0));
+    }
+
+    #[test]
+    fn convex_ridge_gives_one_edge_contact() {
+        // a roof: ridge along y at x = z = 0, faces falling to z = -0.5 at x = -1 and x = 1
+        let v = [
+            [0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [-1.0, 0.0, -0.5],
+            [-1.0, 1.0, -0.5],
+            [1.0, 0.0, -0.5],
+            [1.0, 1.0, -0.5],
+        ];
+        let m = mesh(&v, &[[0, 1, 3], [0, 3, 2], [0, 4, 5], [0, 5, 1]]);
+        let c = contacts(&m, [0.0, 0.5, 0.05], 0.1);
+        assert_eq!(c.len(), 1, "{c:?}");
+        assert!(matches!(c[0].feature, Feature::Edge(_)));
+        assert!((c[0].normal - V3::new(0.0, 0.0, 1.0)).norm() < 1e-15);
+        assert!((c[0].dist - 0.05).abs() < 1e-15);
+    }
+
+    #[test]
+    fn history_moves_to_the_neighbour_only() {
+        let m = mesh(&SQUARE, &[[0, 1, 2], [0, 2, 3]]);
+        let old = [MeshContact {
+            mesh: 0,
+            tri: 0,
+            normal: V3::new(0.0, 0.0, 1.0),
+            spring: V3::new(1.0, 2.0, 0.0),
+            ..MeshContact::default()
+        }];
+        let t = contacts(&m, [0.2, 0.6, 0.05], 0.1);
+        assert_eq!(t[0].tri, 1);
+        let (mut used, mut next) = (vec![false], Vec::new());
+        carry(0, &m, &t, &old, &mut used, &mut next);
+        assert_eq!(next[0].spring, old[0].spring);
+        assert!(used[0]);
+        // another mesh's contact is not taken over
+        let (mut used, mut next) = (vec![false], Vec::new());
+        carry(1, &m, &t, &old, &mut used, &mut next);
+        assert_eq!(next[0].spring, V3::zeros());
+    }
+}
