@@ -31,6 +31,7 @@ pub mod casefile;
 pub mod checkpoint;
 pub mod engine;
 pub mod materials;
+pub mod mesh;
 pub mod outdir;
 pub mod overrides;
 pub mod progress;

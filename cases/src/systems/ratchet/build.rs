@@ -111,6 +111,8 @@ pub fn place(case: &RatchetCase, seed: u64) -> Result<Vec<([f64; 3], u32)>, Setu
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let [x_lo, x_hi] = case.region;
     let z_lo = case.tooth_height + case.amplitude + 0.5 * case.sphere_diameter + 0.05 * case.d;
+    // above the meshes too (none: unchanged)
+    let z_lo = z_lo.max(super::mesh::mesh_top(case) + 0.05 * case.d);
     let slab = case.solid_volume() / (case.packing * (x_hi - x_lo) * case.width);
     let z_hi = z_lo + slab + case.d;
     let mut grid = PlacementGrid::new(case.length, case.width, z_lo, z_hi, case.d);
@@ -209,8 +211,13 @@ pub fn build(case: &RatchetCase, realisation: usize) -> Result<(System, usize), 
         let sp = &case.species[s as usize];
         b.add_sphere(Sphere::new(p, 0.5 * sp.diameter, ids[sp.material]).with_species(s));
     }
+    super::mesh::add_meshes(case, &mut b, &ids)?;
     let mid = b.add_motion(m);
-    let base = base_spheres(case);
+    let base = if case.base_spheres {
+        base_spheres(case)
+    } else {
+        Vec::new()
+    };
     let ws = case.species.len() as u32;
     for p in &base {
         b.add_wall_sphere(

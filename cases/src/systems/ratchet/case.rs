@@ -53,6 +53,9 @@ pub struct RawRatchet {
     /// Analysis.
     #[serde(default)]
     pub analysis: RawAnalysis,
+    /// Triangle-mesh walls (`[[mesh]]`).
+    #[serde(default)]
+    pub mesh: Vec<crate::framework::mesh::RawMesh>,
 }
 
 /// `[mixture]`.
@@ -95,6 +98,8 @@ pub struct RawBase {
     pub sphere_diameter: Option<Spanned<f64>>,
     /// Material name of the base and walls.
     pub material: Spanned<String>,
+    /// `spheres` (default: the wall-sphere sawtooth) or `mesh` (the `[[mesh]]` tables).
+    pub kind: Option<Spanned<String>>,
 }
 
 /// `[box]` (lengths in `d`).
@@ -275,6 +280,16 @@ pub struct RatchetCase {
     pub reference_time: f64,
     /// Warnings found while validating (Gamma below 1).
     pub warnings: Vec<String>,
+    /// Whether the base is the wall-sphere sawtooth (`base.kind = "spheres"`).
+    #[serde(default = "yes", skip_serializing_if = "super::mesh::is_true")]
+    pub base_spheres: bool,
+    /// Triangle-mesh walls.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub meshes: Vec<crate::framework::mesh::MeshSpec>,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl RatchetCase {

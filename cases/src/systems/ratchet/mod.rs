@@ -14,6 +14,7 @@
 pub mod analyse;
 pub mod build;
 pub mod case;
+pub mod mesh;
 pub mod record;
 mod resolve;
 

@@ -160,6 +160,16 @@ pub fn parse(text: &str, path: &Path) -> Result<RatchetCase, CaseError> {
         )
     })? * d;
     let base_material = material(&b.material, "base.material")?;
+    let base_spheres = super::mesh::base_kind(&f, &b.kind)?;
+    let meshes = crate::framework::mesh::resolve(&f, &raw.mesh, &material, super::mesh::MOTIONS)?;
+    if !base_spheres && meshes.is_empty() {
+        return Err(f.err(
+            b.kind.as_ref().map(|k| k.span()),
+            "base.kind",
+            "\"mesh\"",
+            "\"mesh\" with at least one [[mesh]] table (the base), or \"spheres\"",
+        ));
+    }
 
     // box
     let bx = &raw.sim_box;
@@ -403,6 +413,8 @@ pub fn parse(text: &str, path: &Path) -> Result<RatchetCase, CaseError> {
         blocks,
         reference_time,
         warnings,
+        base_spheres,
+        meshes,
     };
     // room for the bed above the teeth and the vibration
     let slab = case.solid_volume() / (packing * (region[1] - region[0]) * width);
