@@ -161,7 +161,7 @@ pub fn parse(text: &str, path: &Path) -> Result<RatchetCase, CaseError> {
     })? * d;
     let base_material = material(&b.material, "base.material")?;
     let base_spheres = super::mesh::base_kind(&f, &b.kind)?;
-    let meshes = crate::framework::mesh::resolve(&f, &raw.mesh, &material, super::mesh::MOTIONS)?;
+    let meshes = crate::framework::mesh::resolve(&f, &raw.mesh, material, super::mesh::MOTIONS)?;
     if !base_spheres && meshes.is_empty() {
         return Err(f.err(
             b.kind.as_ref().map(|k| k.span()),
