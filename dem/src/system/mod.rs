@@ -8,7 +8,7 @@
 //! | `neighbours.rs` | wrapping, spatial reordering, neighbour-list rebuild |
 //! | `remove.rs` | taking particles out of a running system ([`System::remove_particles`]) |
 //! | `segment.rs` | a segment of steps between two list builds on the thread team (drift, passes A and B, barriers) |
-//! | `forces.rs` | the force passes: the pair context, the contact kernel, planes, gravity, kick |
+//! | `forces.rs` | the force passes: the pair context, the contact kernel, planes, mesh walls, gravity, kick |
 //! | `energy.rs` | energy bookkeeping and snapshots |
 //!
 //! The velocity-Verlet arithmetic itself is in [`crate::integrate`], the contact laws in
@@ -22,7 +22,7 @@
 //! cross from one range into a later one are evaluated into per-pair buffer slots, split
 //! evenly over the threads; (B) per range, forces start from the incoming buffered pairs,
 //! then the range's own pairs are evaluated and accumulated directly in list order, plane
-//! walls and gravity are added and the second half kick applied. Every particle thus sums its
+//! walls, mesh walls (per particle, see [`crate::mesh`]) and gravity are added and the second half kick applied. Every particle thus sums its
 //! contributions in the order of a serial loop over the sorted list, whatever the number of
 //! ranges. Reductions (maximum displacement, first offending particle) are order-independent
 //! (max, min); the wall work is summed per fixed block of particles and then in block order.
