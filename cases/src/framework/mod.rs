@@ -12,6 +12,8 @@
 //! - the versioned TOML case file with file/line/field errors ([`casefile`]): `version` and
 //!   `system` keys; `segflow run CASE` dispatches on `system` ([`crate::systems::run_case`]);
 //! - the `[materials.NAME]` and `[contact]` tables of the DEM systems ([`materials`]);
+//! - `[[mesh]]` triangle-mesh walls from STL files ([`mesh`]; a system names the motions it
+//!   offers, the ratchet `vibration`);
 //! - counts checked before anything is allocated, with the memory and time estimate
 //!   ([`budget`]);
 //! - the output folder: refuse earlier results unless `--force`/`--resume`, work in a
