@@ -152,32 +152,15 @@ pub fn frame_surface(
     d_small: f64,
     d_large: f64,
 ) -> Result<f64, DatasetError> {
-    let slice = 0.25 * d_small.max(1e-12);
-    let top = 2.0 * geometry.height + 2.0 * d_large;
-    let n = ((top / slice).ceil() as usize).clamp(2, 20_000);
-    let mut spec = ProfileSpec::new(
-        opts.axis,
-        geometry.base,
-        geometry.base + n as f64 * slice,
-        n,
-    );
-    spec.flow_axis = opts.flow_axis;
-    let p = profile(snap, &spec)?;
-    let phi = p.flow_fraction();
-    let max = phi.iter().copied().fold(0.0, f64::max);
-    let mut dense: Vec<f64> = phi.iter().copied().filter(|&f| f > 0.5 * max).collect();
-    if dense.is_empty() {
-        return Ok(geometry.height);
-    }
-    dense.sort_by(f64::total_cmp);
-    let half = 0.5 * dense[dense.len() / 2];
-    let j = (0..n).rev().find(|&j| phi[j] >= half).unwrap_or(0);
-    let yj = (j as f64 + 0.5) * slice;
-    Ok(if j + 1 < n && phi[j] > phi[j + 1] {
-        yj + slice * (phi[j] - half) / (phi[j] - phi[j + 1])
-    } else {
-        yj
-    })
+    let search = dem::fields::SurfaceSearch {
+        axis: opts.axis,
+        flow_axis: opts.flow_axis,
+        base: geometry.base,
+        height: geometry.height,
+        d_small,
+        d_large,
+    };
+    Ok(search.surface(snap)?)
 }
 
 /// Whether bin `b` of `bins` equal bins tiling `[0, height]` lies in a boundary layer of a

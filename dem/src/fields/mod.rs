@@ -44,6 +44,7 @@ pub mod layer_pass;
 pub mod measures;
 mod profile;
 mod snapshot;
+mod surface;
 
 pub use average::{
     AveragedProfile, Estimate, average, average_blocks, block_ranges, block_standard_error,
@@ -55,3 +56,4 @@ pub use field2d::{Field2d, Field2dSpec, field2d};
 pub use geometry::{Axis, sphere_column_volume, sphere_slab_volume, sphere_volume_below};
 pub use profile::{Kernel, Profile, ProfileSpec, derivative, profile, profile_strips};
 pub use snapshot::Snapshot;
+pub use surface::SurfaceSearch;

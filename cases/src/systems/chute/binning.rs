@@ -275,27 +275,15 @@ impl Binning {
     /// value the median of the slices above half the maximum; the surface where the profile
     /// last falls to half the bulk value (linear between slice centres).
     pub fn surface(&self, snap: &Snapshot) -> Result<f64, RecordError> {
-        let slice = 0.25 * self.d_small.max(1e-12);
-        let top = 2.0 * self.height + 2.0 * self.d_large;
-        let n = ((top / slice).ceil() as usize).clamp(2, 20_000);
-        let mut spec = ProfileSpec::new(Axis::Z, self.z0, self.z0 + n as f64 * slice, n);
-        spec.flow_axis = Axis::X;
-        let p = fields::profile(snap, &spec)?;
-        let phi = p.flow_fraction();
-        let max = phi.iter().copied().fold(0.0, f64::max);
-        let mut dense: Vec<f64> = phi.iter().copied().filter(|&f| f > 0.5 * max).collect();
-        if dense.is_empty() {
-            return Ok(self.height);
-        }
-        dense.sort_by(f64::total_cmp);
-        let half = 0.5 * dense[dense.len() / 2];
-        let j = (0..n).rev().find(|&j| phi[j] >= half).unwrap_or(0);
-        let yj = (j as f64 + 0.5) * slice;
-        Ok(if j + 1 < n && phi[j] > phi[j + 1] {
-            yj + slice * (phi[j] - half) / (phi[j] - phi[j + 1])
-        } else {
-            yj
-        })
+        let search = fields::SurfaceSearch {
+            axis: Axis::Z,
+            flow_axis: Axis::X,
+            base: self.z0,
+            height: self.height,
+            d_small: self.d_small,
+            d_large: self.d_large,
+        };
+        Ok(search.surface(snap)?)
     }
 
     /// Whether bin `b` lies in a boundary layer of a frame whose free surface is `surface`
