@@ -339,20 +339,22 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
                 time: self.time,
             });
         }
+        // a sphere too deep in a wall (mesh or plane): no partner sphere
+        let wall_overlap = |k: usize, ratio: f64| DemError::ExcessiveOverlap {
+            id_a: self.p.id[k],
+            id_b: u64::MAX,
+            ratio,
+            limit: self.params.overlap_limit,
+            step: self.step,
+            time: self.time,
+        };
         if r.bad_mesh != u64::MAX {
             let k = r.bad_mesh as usize;
             let ratio = self.mesh_contacts[k]
                 .iter()
                 .map(|c| c.overlap / self.p.radius[k])
                 .fold(f64::MIN, f64::max);
-            return Err(DemError::ExcessiveOverlap {
-                id_a: self.p.id[k],
-                id_b: u64::MAX,
-                ratio,
-                limit: self.params.overlap_limit,
-                step: self.step,
-                time: self.time,
-            });
+            return Err(wall_overlap(k, ratio));
         }
         if r.bad_plane != u64::MAX {
             let k = r.bad_plane as usize;
@@ -365,14 +367,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
                         / self.p.radius[k]
                 })
                 .fold(f64::MIN, f64::max);
-            return Err(DemError::ExcessiveOverlap {
-                id_a: self.p.id[k],
-                id_b: u64::MAX,
-                ratio,
-                limit: self.params.overlap_limit,
-                step: self.step,
-                time: self.time,
-            });
+            return Err(wall_overlap(k, ratio));
         }
         Ok(())
     }
