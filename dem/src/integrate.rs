@@ -16,7 +16,7 @@
 //! here, in the order the results depend on.
 
 use crate::material::Material;
-use crate::walls::Motion;
+use crate::walls::MotionAt;
 use nalgebra::Vector3;
 
 type V3 = Vector3<f64>;
@@ -43,18 +43,14 @@ pub(crate) fn drift(x: &mut V3, v: &V3, dt: f64) {
     *x += *v * dt;
 }
 
-/// Position, velocity and angular velocity at time `t` of a wall particle that follows
-/// `motion` from its reference position `x0` (unwrapped); `shift` is its periodic image
-/// offset, subtracted from the position (not from the velocity, which is computed at the
-/// unwrapped position).
+/// Position, velocity and angular velocity of a wall particle that follows a motion (`at`,
+/// evaluated at the new time) from its reference position `x0` (unwrapped); `shift` is its
+/// periodic image offset, subtracted from the position (not from the velocity, which is
+/// computed at the unwrapped position).
 #[inline]
-pub(crate) fn prescribed(motion: &Motion, x0: V3, shift: V3, t: f64) -> (V3, V3, V3) {
-    let xu = motion.position(x0, t);
-    (
-        xu - shift,
-        motion.velocity(xu, t),
-        motion.angular_velocity(),
-    )
+pub(crate) fn prescribed(at: &MotionAt, x0: V3, shift: V3) -> (V3, V3, V3) {
+    let xu = at.position(x0);
+    (xu - shift, at.velocity(xu), at.angular_velocity())
 }
 
 /// Rayleigh time `t_R = pi R / (0.1631 nu + 0.8766) sqrt(rho / G)` [s] of a sphere of radius

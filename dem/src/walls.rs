@@ -95,41 +95,25 @@ impl Motion {
         }
     }
 
-    /// Position at time `t` of the point that was at `x0` at t = 0.
+    /// The motion at time `t` ([`MotionAt`]): its rotation or translation evaluated once, for
+    /// the positions and velocities of many points at that time.
     #[inline]
-    pub fn position(&self, x0: Vector3<f64>, t: f64) -> Vector3<f64> {
+    pub fn at(&self, t: f64) -> MotionAt {
         match *self {
-            Motion::Fixed => x0,
+            Motion::Fixed => MotionAt::Fixed,
             Motion::Rotation {
                 origin,
                 axis,
                 angular_speed,
             } => {
-                let r = Rotation3::from_axis_angle(&Unit::new_unchecked(axis), angular_speed * t);
-                origin + r * (x0 - origin)
+                let axis_u = Unit::new_unchecked(axis);
+                MotionAt::Rotation {
+                    origin,
+                    rotation: Rotation3::from_axis_angle(&axis_u, angular_speed * t),
+                    inverse: Rotation3::from_axis_angle(&axis_u, -angular_speed * t),
+                    omega: axis * angular_speed,
+                }
             }
-            Motion::Sinusoidal {
-                direction,
-                amplitude,
-                frequency,
-                phase,
-            } => {
-                x0 + direction
-                    * (amplitude * (2.0 * std::f64::consts::PI * frequency * t + phase).sin())
-            }
-        }
-    }
-
-    /// Velocity at time `t` of the point currently at `x` (which started at `x0`).
-    #[inline]
-    pub fn velocity(&self, x: Vector3<f64>, t: f64) -> Vector3<f64> {
-        match *self {
-            Motion::Fixed => Vector3::zeros(),
-            Motion::Rotation {
-                origin,
-                axis,
-                angular_speed,
-            } => (axis * angular_speed).cross(&(x - origin)),
             Motion::Sinusoidal {
                 direction,
                 amplitude,
@@ -137,48 +121,37 @@ impl Motion {
                 phase,
             } => {
                 let w = 2.0 * std::f64::consts::PI * frequency;
-                direction * (amplitude * w * (w * t + phase).cos())
+                MotionAt::Translation {
+                    shift: direction * (amplitude * (w * t + phase).sin()),
+                    velocity: direction * (amplitude * w * (w * t + phase).cos()),
+                }
             }
         }
+    }
+
+    /// Position at time `t` of the point that was at `x0` at t = 0.
+    #[inline]
+    pub fn position(&self, x0: Vector3<f64>, t: f64) -> Vector3<f64> {
+        self.at(t).position(x0)
+    }
+
+    /// Velocity at time `t` of the point at position `x` (which must be `position(x0, t)`).
+    #[inline]
+    pub fn velocity(&self, x: Vector3<f64>, t: f64) -> Vector3<f64> {
+        self.at(t).velocity(x)
     }
 
     /// The reference position (at t = 0) of the point that is at `x` at time `t`: the
     /// inverse of [`Motion::position`].
     #[inline]
     pub fn reference_position(&self, x: Vector3<f64>, t: f64) -> Vector3<f64> {
-        match *self {
-            Motion::Fixed => x,
-            Motion::Rotation {
-                origin,
-                axis,
-                angular_speed,
-            } => {
-                let r = Rotation3::from_axis_angle(&Unit::new_unchecked(axis), -angular_speed * t);
-                origin + r * (x - origin)
-            }
-            Motion::Sinusoidal {
-                direction,
-                amplitude,
-                frequency,
-                phase,
-            } => {
-                x - direction
-                    * (amplitude * (2.0 * std::f64::consts::PI * frequency * t + phase).sin())
-            }
-        }
+        self.at(t).reference_position(x)
     }
 
-    /// A direction fixed in the moving body, `v0` at t = 0, at time `t`.
+    /// A direction fixed in the moving body (`v0` at t = 0) at time `t`.
     #[inline]
     pub fn rotate(&self, v0: Vector3<f64>, t: f64) -> Vector3<f64> {
-        match *self {
-            Motion::Rotation {
-                axis,
-                angular_speed,
-                ..
-            } => Rotation3::from_axis_angle(&Unit::new_unchecked(axis), angular_speed * t) * v0,
-            _ => v0,
-        }
+        self.at(t).rotate(v0)
     }
 
     /// Angular velocity of the rigid motion [rad/s].
@@ -190,6 +163,87 @@ impl Motion {
                 angular_speed,
                 ..
             } => axis * angular_speed,
+            _ => Vector3::zeros(),
+        }
+    }
+}
+
+/// A [`Motion`] at one time: the rotation (and its inverse) or the translation of that
+/// instant, evaluated once per step so that the many wall points moved with it cost no
+/// trigonometry each.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MotionAt {
+    /// At rest.
+    Fixed,
+    /// A rotation about the axis through `origin`.
+    Rotation {
+        /// A point on the axis [m].
+        origin: Vector3<f64>,
+        /// The rotation from t = 0.
+        rotation: Rotation3<f64>,
+        /// Its inverse.
+        inverse: Rotation3<f64>,
+        /// Angular velocity [rad/s].
+        omega: Vector3<f64>,
+    },
+    /// A translation.
+    Translation {
+        /// Displacement from t = 0 [m].
+        shift: Vector3<f64>,
+        /// Velocity [m/s].
+        velocity: Vector3<f64>,
+    },
+}
+
+impl MotionAt {
+    /// Position of the point that was at `x0` at t = 0.
+    #[inline]
+    pub fn position(&self, x0: Vector3<f64>) -> Vector3<f64> {
+        match self {
+            MotionAt::Fixed => x0,
+            MotionAt::Rotation {
+                origin, rotation, ..
+            } => origin + rotation * (x0 - origin),
+            MotionAt::Translation { shift, .. } => x0 + shift,
+        }
+    }
+
+    /// Velocity of the point at position `x`.
+    #[inline]
+    pub fn velocity(&self, x: Vector3<f64>) -> Vector3<f64> {
+        match self {
+            MotionAt::Fixed => Vector3::zeros(),
+            MotionAt::Rotation { origin, omega, .. } => omega.cross(&(x - origin)),
+            MotionAt::Translation { velocity, .. } => *velocity,
+        }
+    }
+
+    /// The reference position (at t = 0) of the point now at `x`.
+    #[inline]
+    pub fn reference_position(&self, x: Vector3<f64>) -> Vector3<f64> {
+        match self {
+            MotionAt::Fixed => x,
+            MotionAt::Rotation {
+                origin, inverse, ..
+            } => origin + inverse * (x - origin),
+            MotionAt::Translation { shift, .. } => x - shift,
+        }
+    }
+
+    /// A direction fixed in the moving body (`v0` at t = 0).
+    #[inline]
+    pub fn rotate(&self, v0: Vector3<f64>) -> Vector3<f64> {
+        match self {
+            MotionAt::Rotation { rotation, .. } => rotation * v0,
+            _ => v0,
+        }
+    }
+
+    /// Angular velocity [rad/s].
+    #[inline]
+    pub fn angular_velocity(&self) -> Vector3<f64> {
+        match self {
+            MotionAt::Rotation { omega, .. } => *omega,
             _ => Vector3::zeros(),
         }
     }

@@ -13,7 +13,7 @@ use crate::mesh::MeshWall;
 use crate::mesh::contact::{self as mesh_contact, MeshContact, Scratch};
 use crate::mesh::geometry::Touch;
 use crate::particles::ParticleKind;
-use crate::walls::Plane;
+use crate::walls::{MotionAt, Plane};
 use nalgebra::Vector3;
 
 type V3 = Vector3<f64>;
@@ -85,8 +85,8 @@ pub(super) struct Fixed<'a, N, R> {
 pub(super) struct Ctx<'a, N, R> {
     pub pos: &'a [V3],
     pub plane_state: &'a [(Plane, V3, V3)],
-    /// Time of this pass (the walls' state) [s].
-    pub time: f64,
+    /// The meshes' motions at this step's time, one per mesh.
+    pub mesh_state: &'a [MotionAt],
     pub fixed: &'a Fixed<'a, N, R>,
 }
 
@@ -404,7 +404,7 @@ struct MeshScratch {
 }
 
 /// The mesh contacts of free particle `i` (in range `rg`): search in each mesh's reference
-/// frame at `ctx.time`, carry the histories, evaluate the contact law as for a plane (R* = R,
+/// frame at this step's time, carry the histories, evaluate the contact law as for a plane (R* = R,
 /// m* = m) with the wall velocity at the contact point, and add the wall's power.
 fn mesh_pass<N: NormalForce, R: RollingResistance>(
     ctx: &Ctx<'_, N, R>,
@@ -422,7 +422,7 @@ fn mesh_pass<N: NormalForce, R: RollingResistance>(
     ms.used.clear();
     ms.used.resize(old.len(), false);
     for (im, mw) in ctx.meshes.iter().enumerate() {
-        let xr = mw.motion.reference_position(x, ctx.time);
+        let xr = ctx.mesh_state[im].reference_position(x);
         let first = ms.touches.len();
         mesh_contact::find(&mw.mesh, xr, r, &mut ms.search, &mut ms.touches);
         mesh_contact::carry(
@@ -437,10 +437,10 @@ fn mesh_pass<N: NormalForce, R: RollingResistance>(
     let m = 1.0 / ctx.icm[i];
     for (c, t) in ms.next.iter_mut().zip(&ms.touches) {
         let mw = &ctx.meshes[c.mesh as usize];
-        let motion = &mw.motion;
-        let n = motion.rotate(t.normal, ctx.time);
-        let p = motion.position(t.point, ctx.time);
-        let v_wall = motion.velocity(p, ctx.time);
+        let motion = &ctx.mesh_state[c.mesh as usize];
+        let n = motion.rotate(t.normal);
+        let p = motion.position(t.point);
+        let v_wall = motion.velocity(p);
         let mut g = ContactGeometry::sphere_plane(n, t.dist, r, m, v, w, v_wall);
         g.relative_spin = w - motion.angular_velocity();
         c.overlap = g.overlap;

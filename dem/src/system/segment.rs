@@ -12,7 +12,7 @@ use crate::integrate;
 use crate::mesh::contact::MeshContact;
 use crate::particles::ParticleKind;
 use crate::team::{Barrier, PoisonOnPanic, Shared};
-use crate::walls::{Motion, Plane};
+use crate::walls::{Motion, MotionAt, Plane};
 use nalgebra::Vector3;
 use std::sync::Mutex;
 
@@ -114,6 +114,13 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
     }
 }
 
+/// The walls' states of one step: each plane with its point and velocity, each mesh's motion
+/// (evaluated once per step, not per sphere).
+pub(crate) struct WallStates {
+    planes: Vec<(Plane, V3, V3)>,
+    meshes: Vec<MotionAt>,
+}
+
 /// Why a segment of steps stopped.
 #[derive(Debug, Clone, Copy)]
 pub(super) enum SegmentEnd {
@@ -213,7 +220,11 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
         let nt = self.slots.len();
         let mut done = 0u64;
         let mut pending = forces_first;
-        let mut plane_state: Vec<(Plane, V3, V3)> = Vec::with_capacity(self.planes.len());
+        let mut walls = WallStates {
+            planes: Vec::with_capacity(self.planes.len()),
+            meshes: Vec::with_capacity(self.fixed.meshes.len()),
+        };
+        let mut motion_state: Vec<MotionAt> = Vec::with_capacity(self.motions.len());
         loop {
             if !pending {
                 if done == steps {
@@ -221,7 +232,9 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                 }
                 let t_new = time + self.fixed.dt;
                 // SAFETY: drift pass, own range only (see `Team`); barrier below.
-                let (md2, bad) = unsafe { self.drift(t, t_new) };
+                motion_state.clear();
+                motion_state.extend(self.motions.iter().map(|m| m.at(t_new)));
+                let (md2, bad) = unsafe { self.drift(t, &motion_state) };
                 {
                     let mut s = self.slot(t);
                     s.md2 = md2;
@@ -252,16 +265,20 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                 }
             }
             pending = false;
-            plane_state.clear();
-            plane_state.extend(self.planes.iter().map(|pl| {
+            walls.planes.clear();
+            walls.planes.extend(self.planes.iter().map(|pl| {
                 let (pt, v) = pl.state(time);
                 (*pl, pt, v)
             }));
+            walls.meshes.clear();
+            walls
+                .meshes
+                .extend(self.fixed.meshes.iter().map(|m| m.motion.at(time)));
             // SAFETY: pass A, see `Team`; barrier below.
-            let rep_a = unsafe { self.pass_a(t, &plane_state, time) };
+            let rep_a = unsafe { self.pass_a(t, &walls) };
             self.barrier.wait();
             // SAFETY: pass B, see `Team`; barrier below.
-            let rep_b = unsafe { self.pass_b(t, &plane_state, time) };
+            let rep_b = unsafe { self.pass_b(t, &walls) };
             self.slot(t).report = Report::merge(rep_a, rep_b);
             self.barrier.wait();
             let mut report = Report::NONE;
@@ -283,23 +300,24 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
     ///
     /// # Safety
     /// No thread writes positions until the caller's next barrier.
-    unsafe fn ctx<'b>(&'b self, plane_state: &'b [(Plane, V3, V3)], time: f64) -> Ctx<'b, N, R> {
+    unsafe fn ctx<'b>(&'b self, walls: &'b WallStates) -> Ctx<'b, N, R> {
         Ctx {
             // SAFETY: the caller's promise.
             pos: unsafe { self.pos.all() },
-            plane_state,
-            time,
+            plane_state: &walls.planes,
+            mesh_state: &walls.meshes,
             fixed: &self.fixed,
         }
     }
 
-    /// Half kick and drift of range `t`; walls to their prescribed state at `t_new`.
+    /// Half kick and drift of range `t`; walls to their prescribed state (`motions`: each
+    /// motion at the new time).
     /// Returns the largest squared displacement since the list build and the first particle
     /// out of bounds.
     ///
     /// # Safety
     /// Drift pass of the discipline of [`Team`].
-    unsafe fn drift(&self, t: usize, t_new: f64) -> (f64, (u64, usize)) {
+    unsafe fn drift(&self, t: usize, motions: &[MotionAt]) -> (f64, (u64, usize)) {
         let (a, b) = self.part.ranges[t];
         let (dt, half) = (self.fixed.dt, 0.5 * self.fixed.dt);
         let sbox = &self.sbox;
@@ -351,12 +369,8 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                         im[1] as f64 * lengths[1],
                         im[2] as f64 * lengths[2],
                     );
-                    (*x, *v, *w) = integrate::prescribed(
-                        &self.motions[motion as usize],
-                        self.refp[k],
-                        shift,
-                        t_new,
-                    );
+                    (*x, *v, *w) =
+                        integrate::prescribed(&motions[motion as usize], self.refp[k], shift);
                 }
             }
             md2 = md2.max((*x - self.ref_pos[k]).norm_squared());
@@ -369,7 +383,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
     ///
     /// # Safety
     /// Pass A of the discipline of [`Team`].
-    unsafe fn pass_a(&self, t: usize, plane_state: &[(Plane, V3, V3)], time: f64) -> Report {
+    unsafe fn pass_a(&self, t: usize, walls: &WallStates) -> Report {
         let part = self.part;
         let (nc, nt) = (part.cross.len(), self.slots.len());
         let (c0, c1) = (nc * t / nt, nc * (t + 1) / nt);
@@ -381,7 +395,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
         // share's pairs and its cross slots are written only by this thread.
         let (ctx, vel, omega, buf) = unsafe {
             (
-                self.ctx(plane_state, time),
+                self.ctx(walls),
                 self.vel.all(),
                 self.omega.all(),
                 self.cross_buf.range_mut(c0, c1),
@@ -409,7 +423,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
     ///
     /// # Safety
     /// Pass B of the discipline of [`Team`].
-    unsafe fn pass_b(&self, t: usize, plane_state: &[(Plane, V3, V3)], time: f64) -> Report {
+    unsafe fn pass_b(&self, t: usize, walls: &WallStates) -> Report {
         let part = self.part;
         let (a, b) = part.ranges[t];
         let (p0, p1) = (
@@ -421,7 +435,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
         // are read-only in pass B.
         let (ctx, buf, mut rg) = unsafe {
             (
-                self.ctx(plane_state, time),
+                self.ctx(walls),
                 self.cross_buf.all(),
                 RangeMut {
                     start: a,
