@@ -1,13 +1,12 @@
 //! File-system helpers shared by every writer: atomic writes so that nothing already written
 //! is lost or left half-written when a run fails or is interrupted.
 //!
-//! The atomic write is the engine's, [`dem::io::write_atomic`] (also behind the engine's
-//! checkpoints): temporary sibling `.<name>.tmp-<pid>` in the same directory (same file
-//! system, so the rename is atomic), flushed to disk, renamed over the target; on failure the
-//! temporary file is removed and an existing target is untouched. The fitting crate, which
-//! does not depend on the engine, has the one other copy (`fitting::data`), with the same rule.
+//! The atomic write is the workspace's one, [`fsio::write_atomic`] (also behind the engine's
+//! checkpoints and the fitting crate's writers): temporary sibling `.<name>.tmp-<pid>` in the
+//! same directory (same file system, so the rename is atomic), flushed to disk, renamed over
+//! the target; on failure the temporary file is removed and an existing target is untouched.
 
-pub use dem::io::write_atomic;
+pub use fsio::write_atomic;
 
 /// The first place where two JSON documents differ, in words: `` `mixture.species[1].diameter`
 /// is 0.004 in the checkpoint, 0.005 now ``. `None` when they are equal (or either is not
@@ -72,17 +71,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn atomic_write_replaces_whole_file_and_leaves_no_temp() {
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("a.txt");
-        write_atomic(&p, b"first").unwrap();
-        write_atomic(&p, b"second").unwrap();
-        assert_eq!(std::fs::read(&p).unwrap(), b"second");
-        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
-        assert_eq!(names.len(), 1);
-    }
-
-    #[test]
     fn json_difference_names_the_field() {
         let a = r#"{"mixture":{"species":[{"d":0.004},{"d":0.002}]},"seed":7}"#;
         let b = r#"{"mixture":{"species":[{"d":0.004},{"d":0.003}]},"seed":7}"#;
@@ -91,12 +79,5 @@ mod tests {
             "`mixture.species[1].d` is 0.002 in the checkpoint, 0.003 now"
         );
         assert_eq!(first_json_difference(a, a), None);
-    }
-
-    #[test]
-    fn failed_write_keeps_old_file() {
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("missing-dir").join("a.txt");
-        assert!(write_atomic(&p, b"x").is_err());
     }
 }

@@ -49,7 +49,6 @@ use rows::{check_row, read_csv};
 
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Free-form provenance of a dataset (DEM code, case file, seed, ...), stored as the optional
@@ -510,24 +509,9 @@ impl Dataset {
     }
 }
 
-/// Writes `bytes` to `path` through a temporary sibling and a rename, so a reader never sees a
-/// partial file.
+/// [`fsio::write_atomic`] (a reader never sees a partial file) with the path in the error.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DataError> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(|source| DataError::Write {
+    fsio::write_atomic(path, bytes).map_err(|source| DataError::Write {
         path: path.to_path_buf(),
         source,
     })
