@@ -9,8 +9,8 @@
 //! - [`RawContact`] is `model` (`hertz_restitution`, `elastic`, `plastic`, `linear`),
 //!   `stiffness` (only with `linear`) and `rolling` (`none`, `constant_torque`);
 //!   [`Fields::contact`] resolves it against what the system supports ([`ContactRules`]) into
-//!   a [`ContactModel`] and the rolling switch, and [`ContactModel::law`] gives the engine's
-//!   [`dem::ContactLaw`].
+//!   the engine's own [`dem::ContactLaw`] (its library preset for the model, with the rolling
+//!   model set), which the resolved case holds and the builder takes as it is.
 
 use super::casefile::{CaseError, End, Fields};
 use serde::{Deserialize, Serialize};
@@ -35,10 +35,13 @@ pub struct RawMaterial {
     pub rolling_friction: Option<Spanned<f64>>,
     /// Yield stress [Pa] for the `plastic` model (default: never yields).
     pub yield_stress: Option<Spanned<f64>>,
+    /// The seed's viscous damping `gamma_n` [Pa s] of the `elastic` model (default
+    /// `0.0015 s * E / (1 - nu^2)`, the seed's value).
+    pub damping: Option<Spanned<f64>>,
 }
 
 /// A resolved material: the engine's [`dem::Material`] and its name in the case file.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MaterialSpec {
     /// Name (the key of `[materials.NAME]`).
     pub name: String,
@@ -63,45 +66,6 @@ pub struct RawContact {
     pub stiffness: Option<Spanned<f64>>,
     /// Rolling resistance: `none` or `constant_torque`.
     pub rolling: Option<Spanned<String>>,
-}
-
-/// Normal contact model of a resolved case.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum ContactModel {
-    /// LIGGGHTS' Hertz with restitution damping.
-    HertzRestitution,
-    /// The source's `elastic` Hertz model with its viscous damping `gamma_n`.
-    Elastic,
-    /// The source's `plastic` model (needs a finite `yield_stress`).
-    Plastic,
-    /// Linear spring-dashpot of stiffness [N/m].
-    Linear(f64),
-}
-
-impl ContactModel {
-    /// The name of the model in a case file.
-    pub fn name(self) -> &'static str {
-        match self {
-            ContactModel::HertzRestitution => "hertz_restitution",
-            ContactModel::Elastic => "elastic",
-            ContactModel::Plastic => "plastic",
-            ContactModel::Linear(_) => "linear",
-        }
-    }
-
-    /// The engine's contact law, with constant-torque rolling resistance when `rolling`.
-    pub fn law(self, rolling: bool) -> dem::ContactLaw {
-        let mut law = match self {
-            ContactModel::HertzRestitution => dem::ContactLaw::hertz_restitution(),
-            ContactModel::Elastic => dem::ContactLaw::elastic(),
-            ContactModel::Plastic => dem::ContactLaw::plastic(),
-            ContactModel::Linear(k) => dem::ContactLaw::linear(k),
-        };
-        if rolling {
-            law.rolling = dem::RollingModel::ConstantTorque;
-        }
-        law
-    }
 }
 
 /// What a system supports of `[contact]`.
@@ -160,9 +124,19 @@ impl Fields<'_> {
             let yield_stress = self.opt(&m.yield_stress, f64::INFINITY, |v| {
                 self.positive(v, &f("yield_stress"), " Pa")
             })?;
+            let base = dem::Material::new(youngs_modulus, poisson_ratio, density);
+            let damping = self.opt(&m.damping, base.damping, |v| {
+                self.range(
+                    v,
+                    &f("damping"),
+                    End::Closed(0.0),
+                    End::Open(f64::INFINITY),
+                    " Pa s",
+                )
+            })?;
             out.push(MaterialSpec {
                 name: name.clone(),
-                material: dem::Material::new(youngs_modulus, poisson_ratio, density)
+                material: dem::Material { damping, ..base }
                     .with_friction(friction)
                     .with_restitution(restitution)
                     .with_rolling_friction(rolling_friction)
@@ -172,15 +146,14 @@ impl Fields<'_> {
         Ok(out)
     }
 
-    /// `[contact]` against the system's `rules`; `finite_yield` says whether any material has
-    /// a finite `yield_stress` (the `plastic` model needs one). Returns the model and whether
-    /// rolling resistance is on.
+    /// `[contact]` against the system's `rules` into the engine's contact law; `finite_yield`
+    /// says whether any material has a finite `yield_stress` (the `plastic` model needs one).
     pub fn contact(
         &self,
         raw: &RawContact,
         rules: ContactRules,
         finite_yield: bool,
-    ) -> Result<(ContactModel, bool), CaseError> {
+    ) -> Result<dem::ContactLaw, CaseError> {
         let models: &[&str] = if rules.plastic {
             &["hertz_restitution", "elastic", "plastic", "linear"]
         } else {
@@ -191,12 +164,14 @@ impl Fields<'_> {
             .map(|m| format!("\"{m}\""))
             .collect::<Vec<_>>()
             .join(", ");
-        let model = match raw.model.get_ref().as_str() {
-            "hertz_restitution" => ContactModel::HertzRestitution,
-            "elastic" => ContactModel::Elastic,
-            "plastic" if rules.plastic => ContactModel::Plastic,
+        let mut law = match raw.model.get_ref().as_str() {
+            "hertz_restitution" => dem::ContactLaw::hertz_restitution(),
+            "elastic" => dem::ContactLaw::elastic(),
+            "plastic" if rules.plastic => dem::ContactLaw::plastic(),
             "linear" => match &raw.stiffness {
-                Some(k) => ContactModel::Linear(self.positive(k, "contact.stiffness", " N/m")?),
+                Some(k) => {
+                    dem::ContactLaw::linear(self.positive(k, "contact.stiffness", " N/m")?)
+                }
                 None => {
                     return Err(self.err(
                         Some(raw.model.span()),
@@ -220,7 +195,8 @@ impl Fields<'_> {
                 ));
             }
         };
-        if let (Some(k), false) = (&raw.stiffness, matches!(model, ContactModel::Linear(_))) {
+        let linear = matches!(law.normal, dem::NormalModel::Linear { .. });
+        if let (Some(k), false) = (&raw.stiffness, linear) {
             return Err(self.err(
                 Some(k.span()),
                 "contact.stiffness",
@@ -228,7 +204,7 @@ impl Fields<'_> {
                 "only with model = \"linear\"",
             ));
         }
-        if model == ContactModel::Plastic && !finite_yield {
+        if law.normal == dem::NormalModel::Plastic && !finite_yield {
             return Err(self.err(
                 Some(raw.model.span()),
                 "materials.*.yield_stress",
@@ -259,7 +235,10 @@ impl Fields<'_> {
                 }
             },
         };
-        Ok((model, rolling))
+        if rolling {
+            law.rolling = dem::RollingModel::ConstantTorque;
+        }
+        Ok(law)
     }
 }
 
@@ -274,7 +253,7 @@ mod tests {
         system: "ratchet",
     };
 
-    fn resolve(text: &str, rules: ContactRules) -> Result<(ContactModel, bool), String> {
+    fn resolve(text: &str, rules: ContactRules) -> Result<dem::ContactLaw, String> {
         #[derive(Deserialize)]
         struct Doc {
             contact: RawContact,
@@ -292,17 +271,21 @@ mod tests {
             rolling: true,
             system: "periodic chute",
         };
-        let (m, r) = resolve(
+        let law = resolve(
             "[contact]\nmodel = \"linear\"\nstiffness = 1e4\nrolling = \"constant_torque\"\n",
             all,
         )
         .unwrap();
-        assert_eq!(m, ContactModel::Linear(1e4));
-        assert!(r);
-        assert_eq!(m.law(r).rolling, dem::RollingModel::ConstantTorque);
-        let (m, r) = resolve("[contact]\nmodel = \"hertz_restitution\"\n", RULES).unwrap();
-        assert_eq!((m, r), (ContactModel::HertzRestitution, false));
-        assert_eq!(m.law(r), dem::ContactLaw::hertz_restitution());
+        let mut want = dem::ContactLaw::linear(1e4);
+        want.rolling = dem::RollingModel::ConstantTorque;
+        assert_eq!(law, want);
+        let law = resolve("[contact]\nmodel = \"hertz_restitution\"\n", RULES).unwrap();
+        assert_eq!(law, dem::ContactLaw::hertz_restitution());
+        let law = resolve("[contact]\nmodel = \"plastic\"\n", all);
+        assert!(
+            law.unwrap_err().contains("yield_stress"),
+            "plastic needs a finite yield stress"
+        );
     }
 
     #[test]

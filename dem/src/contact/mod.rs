@@ -27,7 +27,7 @@ use nalgebra::Vector3;
 
 /// A complete contact law: a normal sub-model `N`, the history-spring tangential law and a
 /// rolling sub-model `R` (defaults: the library's enums).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactLaw<N = NormalModel, R = RollingModel> {
     /// Normal force model.
     pub normal: N,

@@ -295,7 +295,7 @@ pub(super) fn builder(
     for m in materials(case) {
         ids.push(b.material(m)?);
     }
-    b.contact_law(case.contact.law(case.rolling))
+    b.contact_law(case.contact)
         .gravity(gravity)
         .rayleigh_fraction(case.rayleigh_fraction);
     if let Some(dt) = case.time_step {

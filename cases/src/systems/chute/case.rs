@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use toml::Spanned;
 
 pub use crate::framework::casefile::{CASE_VERSION, CaseError};
-use crate::framework::materials::{ContactModel, MaterialSpec, RawContact, RawMaterial};
+use crate::framework::materials::{MaterialSpec, RawContact, RawMaterial};
 
 /// Most samples one profile window may average (`profile_interval / sample_interval`); they
 /// are held in memory until the window closes.
@@ -237,10 +237,8 @@ pub struct ChuteCase {
     pub seed: u64,
     /// Materials.
     pub materials: Vec<MaterialSpec>,
-    /// Normal contact model.
-    pub contact: ContactModel,
-    /// Constant-torque rolling resistance on.
-    pub rolling: bool,
+    /// The engine's contact law (normal model, rolling resistance) from `[contact]`.
+    pub contact: dem::ContactLaw,
     /// Species.
     pub species: Vec<SpeciesSpec>,
     /// Box length (x) [m].

@@ -58,7 +58,7 @@ impl Resolver<'_> {
                 })
         };
 
-        let (contact, rolling) = self.contact(
+        let contact = self.contact(
             &raw.contact,
             ContactRules {
                 plastic: true,
@@ -224,7 +224,6 @@ impl Resolver<'_> {
             seed: seed as u64,
             materials,
             contact,
-            rolling,
             species,
             length,
             width,

@@ -253,7 +253,7 @@ pub fn build(case: &FiniteChuteCase, replica: usize) -> Result<(System, Geometry
     for m in &case.materials {
         ids.push(b.material(m.material)?);
     }
-    b.contact_law(case.contact.law(false))
+    b.contact_law(case.contact)
         .gravity([0.0, 0.0, -9.81])
         .rayleigh_fraction(case.rayleigh_fraction);
     if let Some(dt) = case.time_step {

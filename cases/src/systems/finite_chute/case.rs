@@ -4,9 +4,7 @@
 //! the hopper mouth, the charge fits in the hopper). Fields: docs/cases.md, "Finite chute".
 
 use crate::framework::casefile::{CaseError, End, Fields, parse_raw};
-use crate::framework::materials::{
-    ContactModel, ContactRules, MaterialSpec, RawContact, RawMaterial,
-};
+use crate::framework::materials::{ContactRules, MaterialSpec, RawContact, RawMaterial};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -140,8 +138,8 @@ pub struct FiniteChuteCase {
     pub seed: u64,
     /// Materials.
     pub materials: Vec<MaterialSpec>,
-    /// Normal contact model.
-    pub contact: ContactModel,
+    /// The engine's contact law from `[contact]`.
+    pub contact: dem::ContactLaw,
     /// The mixture, in the case file's order.
     pub species: Vec<Species>,
     /// Hopper width along x [m].
@@ -294,7 +292,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
     let name = f.name(&raw.name, "finite_chute")?;
     let seed = f.int(&raw.seed, "seed", 0, i64::MAX / 2)? as u64;
     let materials = f.materials(&raw.materials)?;
-    let (contact, _) = f.contact(
+    let contact = f.contact(
         &raw.contact,
         ContactRules {
             plastic: true,

@@ -177,10 +177,10 @@ pub fn build(case: &RatchetCase, realisation: usize) -> Result<(System, usize), 
     );
     let mut b = SystemBuilder::new(sbox);
     let mut ids = Vec::new();
-    for (_, m) in &case.materials {
-        ids.push(b.material(*m)?);
+    for m in &case.materials {
+        ids.push(b.material(m.material)?);
     }
-    b.contact_law(case.contact.law(false))
+    b.contact_law(case.contact)
         .gravity([0.0, 0.0, -case.gravity])
         .time_step(case.dt())
         // the wall spheres are infinitely heavy: their own Rayleigh time does not limit

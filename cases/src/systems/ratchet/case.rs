@@ -1,5 +1,5 @@
 //! The ratchet case file: the framework's header (`version = 1`, `system = "ratchet"`), then
-//! `[materials.NAME]` (read straight into [`dem::Material`]), `[contact]`, `[mixture]`,
+//! `[materials.NAME]` and `[contact]` (the shared tables of `framework::materials`), `[mixture]`,
 //! `[base]`, `[box]`, `[vibration]`, `[initial]`, `[run]`, `[output]`, `[analysis]`, resolved
 //! into a validated [`RatchetCase`] in SI units. Lengths of `[base]`, `[box]` and
 //! `initial.region` are in units of `d`, the largest diameter of the mixture (the source's
@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use toml::Spanned;
 
-use crate::framework::materials::{ContactModel, RawContact};
+use crate::framework::materials::{MaterialSpec, RawContact, RawMaterial};
 
 /// The embedded ratchet case: the source's periodic device (section 5.2.1).
 pub const RATCHET_TOML: &str = include_str!("../../../ratchet.toml");
@@ -30,7 +30,7 @@ pub struct RawRatchet {
     /// Seed of the random placement.
     pub seed: Spanned<i64>,
     /// Materials by name.
-    pub materials: BTreeMap<String, Spanned<dem::Material>>,
+    pub materials: BTreeMap<String, RawMaterial>,
     /// Contact law.
     pub contact: RawContact,
     /// The mixture.
@@ -212,10 +212,10 @@ pub struct RatchetCase {
     pub description: String,
     /// Random seed.
     pub seed: u64,
-    /// Materials: (name, material).
-    pub materials: Vec<(String, dem::Material)>,
-    /// Normal contact model.
-    pub contact: ContactModel,
+    /// Materials, in the order of their names.
+    pub materials: Vec<MaterialSpec>,
+    /// The engine's contact law from `[contact]`.
+    pub contact: dem::ContactLaw,
     /// Loading in layers.
     pub layers: f64,
     /// The two species.
@@ -323,7 +323,7 @@ impl RatchetCase {
 
     /// Density of species `s` [kg/m^3].
     pub fn density(&self, s: usize) -> f64 {
-        self.materials[self.species[s].material].1.density
+        self.materials[self.species[s].material].density
     }
 
     /// The largest time step the particles allow: `rayleigh_fraction` of the smallest
@@ -332,7 +332,7 @@ impl RatchetCase {
     pub fn dt_limit(&self) -> f64 {
         self.species
             .iter()
-            .map(|s| dem::integrate::rayleigh_time(&self.materials[s.material].1, 0.5 * s.diameter))
+            .map(|s| dem::integrate::rayleigh_time(&self.materials[s.material], 0.5 * s.diameter))
             .fold(f64::INFINITY, f64::min)
             * self.rayleigh_fraction
     }

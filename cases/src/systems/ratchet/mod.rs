@@ -277,6 +277,36 @@ mod tests {
     }
 
     #[test]
+    fn material_errors_point_at_the_field_as_in_the_chute() {
+        // the ratchet reads `[materials.NAME]` through the same resolution as the chutes:
+        // the error names the field and its line, with the allowed range
+        let text = RATCHET_TOML.replace(
+            "friction = 0.5\nrestitution",
+            "friction = 12.0\nrestitution",
+        );
+        let e = Ratchet::parse(&text, Path::new("r.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("r.toml:17"), "{e}");
+        assert!(
+            e.contains("materials.soft.friction") && e.contains("[0, 10]"),
+            "{e}"
+        );
+        // and the seed's damping of the `elastic` model can be set (>= 0 Pa s)
+        let text = RATCHET_TOML.replace("restitution = 0.7", "restitution = 0.7\ndamping = 20.0");
+        let c = Ratchet::parse(&text, Path::new("r.toml")).unwrap();
+        assert_eq!(c.materials[0].damping, 20.0);
+        let text = RATCHET_TOML.replace("restitution = 0.7", "restitution = 0.7\ndamping = -1.0");
+        let e = Ratchet::parse(&text, Path::new("r.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("r.toml:19") && e.contains("materials.soft.damping"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn density_mixture_is_light_minus_heavy() {
         let text = RATCHET_TOML
             .replace("diameter = 1.125e-3", "diameter = 2.25e-3")

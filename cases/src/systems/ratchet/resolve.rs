@@ -34,20 +34,8 @@ pub fn parse(text: &str, path: &Path) -> Result<RatchetCase, CaseError> {
     let mut warnings = Vec::new();
 
     // materials
-    let mut names = Vec::new();
-    let mut materials = Vec::new();
-    for (n, m) in &raw.materials {
-        m.get_ref().validate(materials.len()).map_err(|e| {
-            f.err(
-                Some(m.span()),
-                &format!("materials.{n}"),
-                "(table)",
-                &e.to_string(),
-            )
-        })?;
-        names.push(n.clone());
-        materials.push((n.clone(), *m.get_ref()));
-    }
+    let materials = f.materials(&raw.materials)?;
+    let names: Vec<String> = materials.iter().map(|m| m.name.clone()).collect();
     let material = |v: &Spanned<String>, field: &str| -> Result<usize, CaseError> {
         names.iter().position(|n| n == v.get_ref()).ok_or_else(|| {
             f.err(
@@ -60,7 +48,7 @@ pub fn parse(text: &str, path: &Path) -> Result<RatchetCase, CaseError> {
     };
 
     // contact
-    let (contact, _) = f.contact(
+    let contact = f.contact(
         &raw.contact,
         ContactRules {
             plastic: false,
