@@ -20,6 +20,11 @@ pub(crate) struct TriGrid {
 }
 
 impl TriGrid {
+    /// Heap bytes of the grid (allocated capacity).
+    pub fn heap_bytes(&self) -> usize {
+        (self.start.capacity() + self.items.capacity()) * std::mem::size_of::<u32>()
+    }
+
     /// The grid of `tris` (at least one). The cell side is the mean largest bounding-box
     /// extent of the triangles, enlarged until the grid has at most `8 n + 64` cells.
     pub fn new(tris: &[Triangle]) -> Self {

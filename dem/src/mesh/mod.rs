@@ -44,6 +44,20 @@ pub struct TriMesh {
 }
 
 impl TriMesh {
+    /// Heap bytes of the mesh: vertices, triangles, their planes and folds, and the grid
+    /// (allocated capacity).
+    pub fn heap_bytes(&self) -> usize {
+        fn cap<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        cap(&self.vertices)
+            + cap(&self.triangles)
+            + cap(&self.tris)
+            + cap(&self.folds)
+            + cap(&self.vertex_flat)
+            + self.grid.heap_bytes()
+    }
+
     /// A mesh from vertex triples (as read from STL): exactly equal vertices are welded
     /// (which the history transfer across edges relies on). Refuses an empty list and
     /// degenerate (zero-area or non-finite) triangles, naming the index.

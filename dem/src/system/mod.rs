@@ -33,11 +33,13 @@
 mod builder;
 mod energy;
 mod forces;
+mod memory;
 mod neighbours;
 mod remove;
 mod segment;
 
 pub use builder::{DEFAULT_PARALLEL_GRAIN, Parameters, SystemBuilder, WallMass};
+pub use memory::MemoryUse;
 pub(crate) use remove::REMOVED as REMOVED_ID;
 
 use crate::boundary::SimBox;

@@ -5,7 +5,9 @@
 //! e = 0.5, mu = 0.5, E = 5 MPa, nu = 0.3, dt = 1.3e-5 s, skin 1 mm, flat walls at z = 0 and
 //! z = 0.2 m. Untimed warm-up (default 2,000 steps, rebuilds the contact history), then the
 //! timed steps (default 20,000); reported as particle-steps per second (frozen base counted,
-//! as in LIGGGHTS' figure), on 1 thread and on all threads.
+//! as in LIGGGHTS' figure), on 1 thread and on all threads. `--tile 16` is a 1.1 million
+//! sphere chute. The memory the engine holds ([`dem::MemoryUse`], by part and per sphere) and
+//! the peak resident set of the process are reported beside the speed.
 
 use crate::cli::UsageError;
 use crate::cli::output::{print_json, table};
@@ -63,6 +65,22 @@ pub struct DemBenchRun {
     /// states, so a change to the engine that must not change results can be checked with
     /// it, and runs on different thread counts must print the same digest.
     pub state_digest: String,
+    /// Heap bytes the engine holds at the end, by part.
+    pub memory: dem::MemoryUse,
+    /// `memory.total() / particles` [bytes].
+    pub bytes_per_sphere: f64,
+    /// Peak resident set of the process so far (VmHWM of /proc/self/status; includes the
+    /// program, the embedded and tiled start state and the allocator's overhead) [bytes];
+    /// `None` where the system does not tell.
+    pub peak_rss_bytes: Option<u64>,
+}
+
+/// Peak resident set size of this process [bytes] (Linux `VmHWM`).
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }
 
 /// FNV-1a (64 bit) over the bits of the final state in stable-id order.
@@ -146,6 +164,7 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
                     m += p.mass[k];
                 }
             }
+            let memory = sys.memory();
             Ok(DemBenchRun {
                 threads: t,
                 particles: p.len(),
@@ -157,6 +176,9 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
                 cpu_seconds,
                 cpu_efficiency: cpu_seconds / (t as f64 * seconds),
                 state_digest: state_digest(&sys),
+                memory,
+                bytes_per_sphere: memory.per_particle(p.len()),
+                peak_rss_bytes: peak_rss_bytes(),
             })
         })?;
         runs.push(r);
@@ -175,6 +197,8 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
             "vx_cm (m/s)".into(),
             "cpu efficiency".into(),
             "state digest".into(),
+            "engine bytes/sphere".into(),
+            "peak RSS (MiB)".into(),
         ]];
         for r in &runs {
             rows.push(vec![
@@ -188,6 +212,9 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
                 format!("{:.4}", r.vx_cm),
                 format!("{:.2}", r.cpu_efficiency),
                 r.state_digest.clone(),
+                format!("{:.0}", r.bytes_per_sphere),
+                r.peak_rss_bytes
+                    .map_or("-".to_string(), |b| format!("{:.0}", b as f64 / 1048576.0)),
             ]);
         }
         print!("{}", table(&rows));
