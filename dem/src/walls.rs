@@ -261,7 +261,10 @@ pub struct Plane {
     pub normal: Vector3<f64>,
     /// Material of the wall.
     pub material: MaterialId,
-    /// Prescribed motion (translation only).
+    /// Prescribed motion: a translation ([`Motion::Sinusoidal`]), or a rotation about an
+    /// axis along the plane's own normal ([`Motion::Rotation`]: a drum's end plate turning
+    /// with the drum), under which the plane stays where it is and its surface moves at
+    /// `omega x (c - origin)` at the contact point `c`.
     pub motion: Motion,
 }
 
@@ -292,20 +295,26 @@ impl Plane {
                 "an existing material id",
             ));
         }
-        if matches!(self.motion, Motion::Rotation { .. }) {
-            return Err(invalid(
-                format!("plane[{index}].motion"),
-                "rotation",
-                "fixed or sinusoidal",
-            ));
+        self.motion.validate(index)?;
+        if let Motion::Rotation { axis, .. } = self.motion {
+            // `Motion::validate` has checked that the axis is a unit vector
+            if axis.cross(&self.normal).norm() > 1e-9 {
+                return Err(invalid(
+                    format!("plane[{index}].motion"),
+                    "a rotation about an axis across the normal",
+                    "fixed, sinusoidal, or a rotation about the plane's own normal",
+                ));
+            }
         }
-        self.motion.validate(index)
+        Ok(())
     }
 
-    /// Point on the plane and its velocity at time t.
+    /// Point on the plane at time t (for a rotation about the normal: the point itself).
     #[inline]
-    pub(crate) fn state(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let p = self.motion.position(self.point, t);
-        (p, self.motion.velocity(p, t))
+    pub(crate) fn point_at(&self, t: f64) -> Vector3<f64> {
+        match self.motion {
+            Motion::Rotation { .. } => self.point,
+            _ => self.motion.position(self.point, t),
+        }
     }
 }

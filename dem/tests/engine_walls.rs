@@ -260,3 +260,74 @@ fn rolling_resistance_decelerates_at_five_sevenths_mu_r_g() {
         );
     }
 }
+
+/// A turntable: a sphere at rest on a horizontal plane that turns about its own normal (a
+/// drum's end plate) slides until it rolls on the surface beneath it; as on a conveyor belt of
+/// speed U, angular momentum about the contact point gives the rolling speed `2/7 U` along
+/// the surface velocity `U = omega x (c - origin)` (I = 2/5 m R^2). The plane stays in place
+/// (the sphere's height does not change). A rotation about an axis across the normal is
+/// refused.
+#[test]
+fn a_plane_turning_about_its_normal_drags_a_sphere_into_rolling_at_two_sevenths() {
+    let r = 1e-3;
+    let w = 2.0; // rad/s
+    let x0 = 0.02; // 2 cm from the axis: surface speed 0.04 m/s
+    let mut b = SystemBuilder::new(SimBox::new(
+        [-0.05, -0.05, -0.01],
+        [0.05, 0.05, 0.05],
+        [false; 3],
+    ));
+    let m = b
+        .material(Material::new(5e6, 0.3, 2500.0).with_friction(0.5))
+        .unwrap();
+    let turn = Motion::Rotation {
+        origin: nalgebra::Vector3::zeros(),
+        axis: nalgebra::Vector3::z(),
+        angular_speed: w,
+    };
+    let mut table = Plane::fixed([0.0; 3], [0.0, 0.0, 1.0], m);
+    table.motion = turn;
+    b.contact_law(ContactLaw::hertz_restitution())
+        .gravity([0.0, 0.0, -9.81])
+        .add_plane(table);
+    b.add_sphere(Sphere::new([x0, 0.0, r * 0.9999], r, m));
+    let mut sys = b.build().unwrap();
+    let dt = sys.dt();
+    // 0.03 s: sliding (mu g ~ 5 m/s^2) ends within a few ms, then it rolls; the sphere moves
+    // 0.3 mm, so the surface speed under it stays that of the start, and the turntable's
+    // slow circling of a rolling ball (rate 2/7 omega) has turned it by 0.02 rad only
+    sys.run((0.03 / dt) as u64, &mut []).unwrap();
+    let p = sys.particles();
+    let (pos, v) = (p.position[0], p.velocity[0]);
+    let surface = nalgebra::Vector3::new(-w * pos.y, w * pos.x, 0.0);
+    let ratio = v.norm() / surface.norm();
+    assert!(
+        (ratio - 2.0 / 7.0).abs() < 0.02,
+        "rolling at {ratio:.4} of the surface speed, want 2/7 = 0.2857"
+    );
+    assert!(v.normalize().dot(&surface.normalize()) > 0.999, "v = {v:?}");
+    // rolling: the foot of the sphere moves with the plate
+    let foot = v + p.angular_velocity[0].cross(&nalgebra::Vector3::new(0.0, 0.0, -r));
+    assert!(
+        (foot - surface).norm() < 0.02 * surface.norm(),
+        "foot {foot:?} vs {surface:?}"
+    );
+    assert!((pos.z - r).abs() < 1e-5, "the plane stays: z = {}", pos.z);
+
+    let mut tilted = Plane::fixed([0.0; 3], [0.0, 0.0, 1.0], m);
+    tilted.motion = Motion::Rotation {
+        origin: nalgebra::Vector3::zeros(),
+        axis: nalgebra::Vector3::x(),
+        angular_speed: w,
+    };
+    let mut b = SystemBuilder::new(SimBox::new([-0.05; 3], [0.05; 3], [false; 3]));
+    let m = b.material(Material::new(5e6, 0.3, 2500.0)).unwrap();
+    tilted.material = m;
+    b.add_plane(tilted);
+    b.add_sphere(Sphere::new([0.0, 0.0, 0.01], r, m));
+    let e = b.build().unwrap_err().to_string();
+    assert!(
+        e.contains("plane[0].motion") && e.contains("own normal"),
+        "{e}"
+    );
+}

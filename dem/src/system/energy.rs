@@ -50,7 +50,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
         }
         let np = self.planes.len();
         for (ip, pl) in self.planes.iter().enumerate() {
-            let (pt, _) = pl.state(self.time);
+            let pt = pl.point_at(self.time);
             for k in 0..p.len() {
                 if p.is_wall(k) {
                     continue;

@@ -84,7 +84,7 @@ pub(super) struct Fixed<'a, N, R> {
 /// states (plane, point, velocity) of this step.
 pub(super) struct Ctx<'a, N, R> {
     pub pos: &'a [V3],
-    pub plane_state: &'a [(Plane, V3, V3)],
+    pub plane_state: &'a [(Plane, V3, MotionAt)],
     /// The meshes' motions at this step's time, one per mesh.
     pub mesh_state: &'a [MotionAt],
     pub fixed: &'a Fixed<'a, N, R>,
@@ -333,7 +333,7 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
         // particle i is complete apart from planes and gravity
         let free = matches!(ctx.kind[i], ParticleKind::Free);
         if free {
-            for (ip, (pl, pt, pv)) in ctx.plane_state.iter().enumerate() {
+            for (ip, (pl, pt, motion)) in ctx.plane_state.iter().enumerate() {
                 let h = (ctx.pos[i] - pt).dot(&pl.normal);
                 let hidx = li * np + ip;
                 let ri = ctx.radius[i];
@@ -345,7 +345,10 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
                     continue;
                 }
                 let m = 1.0 / ctx.icm[i];
-                let g = ContactGeometry::sphere_plane(pl.normal, h, ri, m, vi, wi, *pv);
+                // the wall's velocity at the foot of the sphere on the plane (a translation:
+                // the same everywhere; a plate turning about its normal: omega x (c - origin))
+                let pv = motion.velocity(ctx.pos[i] - h * pl.normal);
+                let g = ContactGeometry::sphere_plane(pl.normal, h, ri, m, vi, wi, pv);
                 if g.overlap > ctx.overlap_limit * ri && (i as u64) < rep.bad_plane {
                     rep.bad_plane = i as u64;
                 }
@@ -362,7 +365,7 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
                 rg.force[li] += cf.force;
                 rg.torque[li] += cf.torque_i;
                 // power delivered by a moving plane
-                rg.work[i / BLOCK - s / BLOCK] += cf.force.dot(pv);
+                rg.work[i / BLOCK - s / BLOCK] += cf.force.dot(&pv);
             }
             if !ctx.meshes.is_empty() {
                 mesh_pass(ctx, rg, i, &mut ms, &mut rep);

@@ -364,7 +364,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
                 .planes
                 .iter()
                 .map(|pl| {
-                    let (pt, _) = pl.state(self.time);
+                    let pt = pl.point_at(self.time);
                     (self.p.radius[k] - (self.p.position[k] - pt).dot(&pl.normal))
                         / self.p.radius[k]
                 })

@@ -114,10 +114,11 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
     }
 }
 
-/// The walls' states of one step: each plane with its point and velocity, each mesh's motion
-/// (evaluated once per step, not per sphere).
+/// The walls' states of one step: each plane with its point and its motion at this step (the
+/// velocity of its surface at a contact point), each mesh's motion (evaluated once per step,
+/// not per sphere).
 pub(crate) struct WallStates {
-    planes: Vec<(Plane, V3, V3)>,
+    planes: Vec<(Plane, V3, MotionAt)>,
     meshes: Vec<MotionAt>,
 }
 
@@ -266,10 +267,11 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
             }
             pending = false;
             walls.planes.clear();
-            walls.planes.extend(self.planes.iter().map(|pl| {
-                let (pt, v) = pl.state(time);
-                (*pl, pt, v)
-            }));
+            walls.planes.extend(
+                self.planes
+                    .iter()
+                    .map(|pl| (*pl, pl.point_at(time), pl.motion.at(time))),
+            );
             walls.meshes.clear();
             walls
                 .meshes
