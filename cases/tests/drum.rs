@@ -1,5 +1,6 @@
 //! The reduced rotating drum (docs/validation.md, "Rotating drum"): a 5 cm drum, 6.5 mm
-//! deep (two to three particle layers), frictionless end plates, particles of 2 and 3 mm of
+//! deep (two to three particle layers), end plates turning with the drum (the default),
+//! particles of 2 and 3 mm of
 //! a material a thirtieth as stiff as the source's "soft" one (E = 1 MPa), turning at
 //! 25 RPM (Froude number 0.017, rolling regime) for 3 revolutions from a mixed start; a
 //! vorticity table of 6 phases from one revolution, cut-off 3 1/s (the table of one
@@ -98,6 +99,31 @@ fn bad_drum_input_is_refused_with_the_field() {
     let e = case::parse(&text, p).unwrap_err().to_string();
     assert!(
         e.contains("baffle.length") && e.contains("drum wall"),
+        "{e}"
+    ); // end plates: the two choices, and none in a periodic drum
+    let plates = |v: &str| {
+        reduced().replace(
+            "axial = \"walled\"",
+            &format!("axial = \"walled\"\nend_plates = \"{v}\""),
+        )
+    };
+    assert_eq!(
+        case::parse(&plates("frictionless"), p).unwrap().end_plates,
+        case::EndPlates::Frictionless
+    );
+    assert_eq!(
+        case::parse(&reduced(), p).unwrap().end_plates,
+        case::EndPlates::Turning
+    );
+    let e = case::parse(&plates("glued"), p).unwrap_err().to_string();
+    assert!(
+        e.contains("drum.end_plates") && e.contains("\"turning\""),
+        "{e}"
+    );
+    let text = plates("turning").replace("axial = \"walled\"", "axial = \"periodic\"");
+    let e = case::parse(&text, p).unwrap_err().to_string();
+    assert!(
+        e.contains("drum.end_plates") && e.contains("periodic"),
         "{e}"
     );
 }

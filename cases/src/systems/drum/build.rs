@@ -8,10 +8,11 @@
 //!   `0.56 r_w` between neighbours: a rough wall that drags the bed into solid-body rotation;
 //!   a wall of spheres `r_w` apart let a 5 cm drum's bed slip at a fifth of the wall speed)
 //!   and `r_w` apart along the axis.
-//! - Axial: `walled`, flat end plates ([`dem::Plane`]) at z = 0 and z = depth, frictionless
-//!   (the pair friction of plate and particle is 0): the source's glass discs turn with the
-//!   drum, the engine's planes cannot turn, and a fixed plate with friction brakes a thin
-//!   bed (in a 6.5 mm deep drum it held the bed at a fifth of the wall speed); or `periodic`
+//! - Axial: `walled`, flat end plates ([`dem::Plane`]) at z = 0 and z = depth; by default
+//!   they turn with the drum about their own normal (`end_plates = "turning"`, the source's
+//!   glass discs, with the material's friction), or `frictionless` fixed plates (the pair
+//!   friction of plate and particle is 0; a fixed plate with friction would brake a thin bed:
+//!   in a 6.5 mm deep drum it held the bed at a fifth of the wall speed); or `periodic`
 //!   along z.
 //! - Baffles ([`baffle_points`]): curves in the cross-section at t = 0, in local coordinates
 //!   `x` along the baffle (`-L/2..L/2`) and `y` across it, rotated by `angle` and moved to
@@ -29,7 +30,7 @@
 //!   in x > 0, each half filled from the bottom. The lattice (solid fraction about 0.45-0.55)
 //!   collapses into the bed in the first tenth of a revolution while the drum turns.
 
-use super::case::{Axial, Baffle, DrumCase, Shape};
+use super::case::{Axial, Baffle, DrumCase, EndPlates, Shape};
 use dem::{Motion, Plane, SimBox, Sphere, SystemBuilder};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -351,25 +352,32 @@ pub fn build_drum(case: &DrumCase, replica: usize) -> Result<dem::System, SetupE
     let mut b = SystemBuilder::new(sbox);
     let mat = b.material(case.material)?;
     let plate = b.material(case.material)?;
-    let mut smooth = dem::material::PairMaterial::mix(&case.material, &case.material);
-    smooth.friction = 0.0;
-    b.materials_mut().set_pair(mat, plate, smooth);
+    let turn = Motion::Rotation {
+        origin: nalgebra::Vector3::zeros(),
+        axis: nalgebra::Vector3::z(),
+        angular_speed: case.omega,
+    };
+    let plate_motion = match case.end_plates {
+        EndPlates::Turning => turn,
+        EndPlates::Frictionless => {
+            let mut smooth = dem::material::PairMaterial::mix(&case.material, &case.material);
+            smooth.friction = 0.0;
+            b.materials_mut().set_pair(mat, plate, smooth);
+            Motion::Fixed
+        }
+    };
     b.gravity([0.0, -case.gravity, 0.0])
         .time_step(case.expected_dt())
         .force_time_step(case.time_step.is_some());
     if case.axial == Axial::Walled {
-        b.add_plane(Plane::fixed([0.0; 3], [0.0, 0.0, 1.0], plate))
-            .add_plane(Plane::fixed(
-                [0.0, 0.0, case.depth],
-                [0.0, 0.0, -1.0],
-                plate,
-            ));
+        let plate_at = |z: f64, nz: f64| Plane {
+            motion: plate_motion,
+            ..Plane::fixed([0.0, 0.0, z], [0.0, 0.0, nz], plate)
+        };
+        b.add_plane(plate_at(0.0, 1.0))
+            .add_plane(plate_at(case.depth, -1.0));
     }
-    let motion = b.add_motion(Motion::Rotation {
-        origin: nalgebra::Vector3::zeros(),
-        axis: nalgebra::Vector3::z(),
-        angular_speed: case.omega,
-    });
+    let motion = b.add_motion(turn);
     let ring = ring_count(case);
     for &z in &column_z(case, rw) {
         for k in 0..ring {

@@ -51,6 +51,9 @@ pub struct RawVessel {
     pub depth: Spanned<f64>,
     /// `walled` (flat end plates) or `periodic` along the axis.
     pub axial: Option<Spanned<String>>,
+    /// With `walled`: `turning` (the plates turn with the drum, with the material's
+    /// friction; the default) or `frictionless` (fixed plates without friction).
+    pub end_plates: Option<Spanned<String>>,
     /// Rotation rate (revolutions per minute).
     pub rpm: Spanned<f64>,
     /// Fill fraction of the cross-section.
@@ -163,6 +166,16 @@ pub enum Axial {
     Periodic,
 }
 
+/// The end plates of a walled drum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum EndPlates {
+    /// The plates turn with the drum (the source's glass discs), with the material's
+    /// friction.
+    Turning,
+    /// Fixed plates without friction (the pair friction of plate and particle is 0).
+    Frictionless,
+}
+
 /// Baffle shapes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Shape {
@@ -229,6 +242,8 @@ pub struct DrumCase {
     pub depth: f64,
     /// Axial boundary.
     pub axial: Axial,
+    /// The end plates (with [`Axial::Walled`]).
+    pub end_plates: EndPlates,
     /// Rotation rate (rad/s, counter-clockwise about +z).
     pub omega: f64,
     /// Fill fraction.

@@ -1,7 +1,7 @@
 //! Resolving a drum case file: the raw file checked field by field (line, field, allowed
 //! range in every error) into the resolved types of [`super::case`].
 
-use super::case::{Axial, Baffle, DrumCase, RawDrum, Shape, Species};
+use super::case::{Axial, Baffle, DrumCase, EndPlates, RawDrum, Shape, Species};
 use crate::framework::casefile::{CaseError, End, Fields, parse_raw};
 use std::path::Path;
 use toml::Spanned;
@@ -67,6 +67,24 @@ pub fn parse(text: &str, path: &Path) -> Result<DrumCase, CaseError> {
         "periodic" => Axial::Periodic,
         _ => Axial::Walled,
     };
+    let end_plates = match choice(
+        &f,
+        &d.end_plates,
+        "drum.end_plates",
+        "turning",
+        &["turning", "frictionless"],
+    )? {
+        "frictionless" => EndPlates::Frictionless,
+        _ => EndPlates::Turning,
+    };
+    if let (Some(e), Axial::Periodic) = (&d.end_plates, axial) {
+        return Err(f.err(
+            Some(e.span()),
+            "drum.end_plates",
+            format!("\"{}\"", e.get_ref()),
+            "only with drum.axial = \"walled\" (a periodic drum has no end plates)",
+        ));
+    }
     let rpm = f.positive(&d.rpm, "drum.rpm", " revolutions per minute")?;
     let omega = rpm * 2.0 * std::f64::consts::PI / 60.0;
     let fill = f.range(
@@ -441,6 +459,7 @@ pub fn parse(text: &str, path: &Path) -> Result<DrumCase, CaseError> {
         radius,
         depth,
         axial,
+        end_plates,
         omega,
         fill,
         packing,
