@@ -7,7 +7,8 @@
 use super::UsageError;
 use super::dump_import::{self, require_axis};
 use super::output::{print_json, table};
-use crate::dataset::{DatasetOptions, ErrorMethod, dataset_from_snapshots};
+use crate::dataset::{DatasetOptions, ErrorMethod, dataset_from_snapshots, direct};
+use crate::fsutil;
 use anyhow::Context;
 use clap::Args;
 use dem::fields::{Axis, Kernel, ProfileSpec, Snapshot};
@@ -124,6 +125,14 @@ pub struct CoarseGrainArgs {
     /// radius column in the dump wins.
     #[arg(long, value_name = "TYPE=METRES", value_delimiter = ',', value_parser = dump_import::parse_radius_of_type)]
     pub radius_of_type: Vec<(u32, f64)>,
+    /// Lag of the mean-square displacements of `D_msd` [s] (rounded to whole snapshot
+    /// intervals). Default: the span of a window (first to last snapshot).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub msd_lag: Option<f64>,
+    /// Require the direct measurements `w_s` and `D_msd`: an error saying why when they
+    /// cannot be made (by default such columns are left out with a note).
+    #[arg(long)]
+    pub direct: bool,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -166,6 +175,11 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
             args.strips
         ))
         .into());
+    }
+    if let Some(l) = args.msd_lag
+        && !(l > 0.0 && l.is_finite())
+    {
+        return Err(UsageError(format!("--msd-lag {l} is out of range (allowed: > 0 s)")).into());
     }
     if !(args.c_err_floor > 0.0 && args.c_err_floor.is_finite()) {
         return Err(UsageError(format!(
@@ -268,6 +282,8 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
             _ => ErrorMethod::Auto,
         },
         initial_snapshot: args.initial,
+        msd_lag: args.msd_lag,
+        require_direct: args.direct,
     };
     let conv = dataset_from_snapshots(&snaps, &opts).with_context(|| {
         if flow_axis_missing {
@@ -291,6 +307,15 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
     conv.dataset
         .write(&args.out)
         .with_context(|| format!("writing the dataset to {}", args.out.display()))?;
+    let direct_path = args.out.join("direct.csv");
+    let direct_written = match direct::direct_csv(&conv) {
+        Some(text) => {
+            fsutil::write_atomic(&direct_path, text.as_bytes())
+                .with_context(|| format!("writing {}", direct_path.display()))?;
+            true
+        }
+        None => false,
+    };
     let forces = if frames.iter().any(|f| f.force.is_some()) {
         let mut spec = ProfileSpec::new(
             args.axis,
@@ -337,6 +362,13 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         "initial_snapshot": args.initial,
         "dem_onset": conv.dem_onset,
         "forces": forces.as_ref().map(|p| p.display().to_string()),
+        "direct": {
+            "w_s": conv.direct.w_s.is_some(),
+            "D_msd": conv.direct.msd.is_some(),
+            "msd_lag_s": conv.direct.msd.as_ref().map(|m| m.first().map_or(f64::NAN, |x| x.lag)),
+            "file": direct_written.then(|| direct_path.display().to_string()),
+            "notes": conv.direct.notes,
+        },
     });
     if args.json || !print {
         if print {
@@ -429,6 +461,22 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         ],
     ];
     let mut rows = rows;
+    rows.push(vec![
+        "direct w_s, D_msd".into(),
+        match (&conv.direct.w_s, &conv.direct.msd) {
+            (Some(_), Some(m)) => format!(
+                "both (D_msd over lags of {:.4} s), errors in {}",
+                m.first().map_or(f64::NAN, |x| x.lag),
+                direct_path.display()
+            ),
+            (Some(_), None) => format!("w_s only, errors in {}", direct_path.display()),
+            (None, Some(_)) => format!("D_msd only, errors in {}", direct_path.display()),
+            (None, None) => "none".into(),
+        },
+    ]);
+    for n in &conv.direct.notes {
+        rows.push(vec!["note".into(), n.clone()]);
+    }
     if let Some(p) = &forces {
         rows.push(vec!["mean forces per bin".into(), p.display().to_string()]);
     }

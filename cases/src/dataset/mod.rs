@@ -57,8 +57,10 @@ use dem::fields::{
 };
 use fitting::data::{Dataset, Row};
 
+pub mod direct;
 mod errors;
 mod layer;
+pub use direct::DirectColumns;
 use errors::correlated_errors;
 use layer::small_radius;
 pub use layer::{LayerGeometry, frame_surface, in_boundary_layer, layer_geometry, windows};
@@ -134,6 +136,13 @@ pub struct DatasetOptions {
     pub errors: ErrorMethod,
     /// The first snapshot alone is the initial profile (default false).
     pub initial_snapshot: bool,
+    /// Lag of the mean-square displacements of `D_msd` [s]; `None` (default): the span of a
+    /// window (first to last snapshot, the median over the windows), as the chute recorder
+    /// takes the displacement over a window.
+    pub msd_lag: Option<f64>,
+    /// Whether `w_s` and `D_msd` must be measured (an error naming why not); default false:
+    /// columns that cannot be measured are left out and [`Conversion::direct`] says why.
+    pub require_direct: bool,
 }
 
 impl Default for DatasetOptions {
@@ -155,6 +164,8 @@ impl Default for DatasetOptions {
             time_offset: 0.0,
             errors: ErrorMethod::Auto,
             initial_snapshot: false,
+            msd_lag: None,
+            require_direct: false,
         }
     }
 }
@@ -218,6 +229,9 @@ pub struct Conversion {
     /// `chute::onset`, the definition the chute pipeline uses); `None` where it cannot be
     /// fitted (fewer than 4 snapshots).
     pub dem_onset: Option<crate::chute::onset::Onset>,
+    /// The direct measurements `w_s` and `D_msd` per window ([`direct`]), and why a column
+    /// is absent.
+    pub direct: DirectColumns,
 }
 
 fn validate(opts: &DatasetOptions, snaps: &[Snapshot]) -> Result<(), DatasetError> {
@@ -241,6 +255,11 @@ fn validate(opts: &DatasetOptions, snaps: &[Snapshot]) -> Result<(), DatasetErro
         && !(w > 0.0 && w.is_finite())
     {
         return Err(bad("window", w, "finite, > 0 s"));
+    }
+    if let Some(l) = opts.msd_lag
+        && !(l > 0.0 && l.is_finite())
+    {
+        return Err(bad("msd lag", l, "finite, > 0 s"));
     }
     if opts.blocks == Some(0) {
         return Err(bad("blocks", 0, ">= 1"));
@@ -406,6 +425,23 @@ pub fn dataset_from_snapshots(
     } else {
         (None, None)
     };
+    let direct = direct::measure(&direct::DirectInput {
+        flow,
+        ranges: &ranges,
+        spec: &spec,
+        base: geometry.base,
+        height: geometry.height,
+        correlated,
+        interval,
+        blocks: opts.blocks,
+        msd_lag: opts.msd_lag,
+    })?;
+    if opts.require_direct && (direct.w_s.is_none() || direct.msd.is_none()) {
+        return Err(DatasetError::Data(format!(
+            "the direct measurements were asked for but cannot be made: {}",
+            direct.notes.join("; ")
+        )));
+    }
     // Boundary-layer fraction per window and bin, from every frame's free surface.
     let mut boundary: Vec<Vec<f64>> = Vec::with_capacity(averaged.len());
     for w in &ranges {
@@ -477,6 +513,14 @@ pub fn dataset_from_snapshots(
             has_phi &= phi > 0.0 && phi <= 1.0;
             let mut extra = std::collections::BTreeMap::new();
             extra.insert("boundary".to_string(), boundary[wi][b]);
+            // The initial profile takes the first window's direct measurements.
+            let dw = flow_index.unwrap_or(0);
+            if let Some(ws) = &direct.w_s {
+                extra.insert("w_s".to_string(), ws[dw][b]);
+            }
+            if let Some(m) = &direct.msd {
+                extra.insert("D_msd".to_string(), m[dw].d[b]);
+            }
             rows.push(Row {
                 t: a.time - opts.time_offset,
                 y,
@@ -541,6 +585,27 @@ pub fn dataset_from_snapshots(
          surface"
             .into(),
     );
+    if direct.w_s.is_some() {
+        provenance.insert(
+            "w_s".into(),
+            "velocity along the profile axis of the small spheres minus that of all flowing \
+             spheres, sign flipped (positive: sinking), window mean of every snapshot; errors \
+             in direct.csv"
+                .into(),
+        );
+    }
+    if let (Some(_), Some(k)) = (&direct.msd, direct.lag_snapshots) {
+        provenance.insert("msd_lag_s".into(), (k as f64 * interval).into());
+        provenance.insert(
+            "D_msd".into(),
+            format!(
+                "(<dz^2> - <dz>^2) / (2 tau) of the flowing particles tracked by id over lags of \
+                 {k} snapshots, binned by their mean height over the lag, lags assigned to the \
+                 window of their mid-time; errors in direct.csv"
+            )
+            .into(),
+        );
+    }
     if let Some(o) = &dem_onset {
         provenance.insert("onset_t95".into(), o.t95.into());
         provenance.insert("onset_t95_err".into(), o.t95_err.into());
@@ -581,5 +646,6 @@ pub fn dataset_from_snapshots(
         boundary_bins,
         index_series,
         dem_onset,
+        direct,
     })
 }

@@ -89,7 +89,8 @@ pub struct Direct {
     /// Overburden pressure at the bin centre [Pa].
     pub p: Vec<f64>,
     /// Normal velocity of the small species minus that of all flowing spheres, sign flipped
-    /// (positive: small spheres sink) [m/s]; NaN where a bin holds no small sphere.
+    /// (positive: small spheres sink) [m/s]; NaN where a bin holds no small sphere
+    /// ([`crate::dataset::direct::segregation_velocity`]).
     pub w_s: Vec<f64>,
     /// Mass-weighted particle density of the bin [kg/m^3].
     pub rho: Vec<f64>,
@@ -237,19 +238,8 @@ impl Binning {
                 self.g_normal * above / area
             })
             .collect();
-        // Small spheres only: the others made walls (walls never enter velocities).
-        let mut small = snap.clone();
-        for i in 0..small.len() {
-            if !small.is_wall[i] && !self.small.contains(&small.species[i]) {
-                small.is_wall[i] = true;
-            }
-        }
-        let mut sspec = self.spec();
-        sspec.walls_in_solid_fraction = false;
-        let ps = fields::profile(&small, &sspec)?;
-        let w_s = (0..self.bins)
-            .map(|b| -(ps.velocity[b][2] - p.velocity[b][2]))
-            .collect();
+        // The definition shared with the coarse-graining of dumps.
+        let w_s = crate::dataset::direct::segregation_velocity(snap, &self.spec(), p)?;
         let flow = p.flow_fraction();
         let rho = (0..self.bins)
             .map(|b| p.mass[b] / (flow[b] * p.area * p.bin_width))

@@ -148,45 +148,30 @@ fn inertial_number(gamma_dot: f64, c: f64, b: &Binning, p: f64, rho: f64) -> f64
     }
 }
 
-/// Diffusivity normal to the base per bin from the displacements over one window:
-/// `D = (<dz^2> - <dz>^2) / (2 dt)` of the flowing spheres binned by their height at the
-/// window's start (`start`: id -> height above the base), `dt` the window's duration.
+/// Diffusivity normal to the base per bin from the displacements over one window, by the
+/// definition shared with the coarse-graining of dumps ([`crate::dataset::direct`]):
+/// `D = (<dz^2> - <dz>^2) / (2 dt)` of the flowing spheres binned by their mean height over
+/// the window (of its two ends; `start`: id -> height above the base at the window's start),
+/// `dt` the window's duration.
 pub fn msd_diffusivity(
     binning: &Binning,
     start: &std::collections::HashMap<u64, f64>,
     end: &Snapshot,
     dt: f64,
 ) -> Vec<f64> {
-    let nb = binning.bins;
-    let w = binning.height / nb as f64;
-    let mut s1 = vec![0.0; nb];
-    let mut s2 = vec![0.0; nb];
-    let mut n = vec![0usize; nb];
-    for i in 0..end.len() {
-        if end.is_wall[i] {
-            continue;
-        }
-        let Some(&y0) = start.get(&end.id[i]) else {
-            continue;
-        };
-        if !(0.0..binning.height).contains(&y0) {
-            continue;
-        }
-        let b = ((y0 / w) as usize).min(nb - 1);
-        let dz = end.position[i][2] - binning.z0 - y0;
-        s1[b] += dz;
-        s2[b] += dz * dz;
-        n[b] += 1;
-    }
-    (0..nb)
-        .map(|b| {
-            if n[b] < 2 || dt <= 0.0 {
-                return f64::NAN;
-            }
-            let m = n[b] as f64;
-            ((s2[b] / m - (s1[b] / m).powi(2)) / (2.0 * dt)).max(0.0)
+    use crate::dataset::direct::{Displacement, msd_profile};
+    let moves: Vec<Displacement> = (0..end.len())
+        .filter(|&i| !end.is_wall[i])
+        .filter_map(|i| {
+            let &y0 = start.get(&end.id[i])?;
+            Some(Displacement::new(
+                end.id[i],
+                y0,
+                end.position[i][2] - binning.z0,
+            ))
         })
-        .collect()
+        .collect();
+    msd_profile(&moves, binning.height, binning.bins, dt).d
 }
 
 /// Heights above the base of the flowing spheres of a snapshot, by id.
