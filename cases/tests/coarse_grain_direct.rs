@@ -262,3 +262,47 @@ fn the_dump_sample_gets_w_s_and_says_why_d_msd_is_absent() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--msd-lag -1 is out of range"));
 }
+
+#[test]
+fn a_bin_without_small_spheres_leaves_w_s_out_of_the_profiles_but_not_out_of_direct_csv() {
+    // The small spheres above 20 mm are lifted out of the binned range [5, 25) mm: the top
+    // bin [21, 25) mm holds large spheres only.
+    let mut snaps = series(20, 13);
+    for s in &mut snaps {
+        for i in 0..s.len() {
+            if s.species[i] == 0 && s.position[i][2] > 0.02 {
+                s.position[i][2] += 0.02;
+            }
+        }
+    }
+    let mut o = options(0.49);
+    let conv = dataset_from_snapshots(&snaps, &o).unwrap();
+    let d = &conv.direct;
+    assert!(!d.w_s_complete() && d.msd_complete());
+    let ws = d.w_s.as_ref().unwrap();
+    assert!(
+        ws.iter()
+            .all(|w| w[4].is_nan() && w[..4].iter().all(|x| x.is_finite()))
+    );
+    assert!(
+        d.notes.iter().any(|n| n.contains("w_s: 2 bin(s)")),
+        "{:?}",
+        d.notes
+    );
+    assert!(
+        conv.dataset
+            .rows
+            .iter()
+            .all(|r| r.get("w_s").is_none() && r.get("D_msd").is_some())
+    );
+    let csv = cases::dataset::direct::direct_csv(&conv).unwrap();
+    let top: Vec<&str> = csv.lines().nth(5).unwrap().split(',').collect();
+    assert_eq!((top[2], top[3]), ("", ""), "{csv}");
+    // Asked for: an error that names the bin.
+    o.require_direct = true;
+    let e = dataset_from_snapshots(&snaps, &o).unwrap_err().to_string();
+    assert!(
+        e.contains("no small sphere") && e.contains("y = 0.018"),
+        "{e}"
+    );
+}

@@ -36,6 +36,14 @@ of the base or of the surface (fits leave bins with a mean fraction >= 1/2 out b
 --initial makes the first snapshot alone the initial profile (a run dumped from its mixed
 start at t = 0).
 
+Direct measurements (columns `w_s` and `D_msd`, errors in direct.csv): w_s is the small
+spheres' velocity along --axis relative to the mixture (positive: sinking), window mean of
+every snapshot, errors by the model of c; D_msd = (<dz^2> - <dz>^2) / (2 tau) of the particles
+tracked by id over lags of --msd-lag (default: a window's span), binned by their mean height
+over the lag. A column that the series cannot give (one snapshot, windows of one snapshot
+without --msd-lag, a bin without small spheres) is left out with a note; --direct makes
+that an error.
+
 Dumps in other shapes: without x or y (LIGGGHTS' averaging output `id type z vx vy vz`:
 depth profiles need only --axis; --vtk, --initial and spatial-block errors need --flow-axis
 too), without radius (--radius-of-type 1=0.0005,2=0.001; a radius column wins), gzip files
@@ -363,8 +371,8 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         "dem_onset": conv.dem_onset,
         "forces": forces.as_ref().map(|p| p.display().to_string()),
         "direct": {
-            "w_s": conv.direct.w_s.is_some(),
-            "D_msd": conv.direct.msd.is_some(),
+            "w_s": conv.direct.w_s_complete(),
+            "D_msd": conv.direct.msd_complete(),
             "msd_lag_s": conv.direct.msd.as_ref().map(|m| m.first().map_or(f64::NAN, |x| x.lag)),
             "file": direct_written.then(|| direct_path.display().to_string()),
             "notes": conv.direct.notes,
@@ -463,15 +471,22 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
     let mut rows = rows;
     rows.push(vec![
         "direct w_s, D_msd".into(),
-        match (&conv.direct.w_s, &conv.direct.msd) {
-            (Some(_), Some(m)) => format!(
+        match (conv.direct.w_s_complete(), conv.direct.msd_complete()) {
+            (true, true) => format!(
                 "both (D_msd over lags of {:.4} s), errors in {}",
-                m.first().map_or(f64::NAN, |x| x.lag),
+                conv.direct
+                    .msd
+                    .as_ref()
+                    .and_then(|m| m.first())
+                    .map_or(f64::NAN, |x| x.lag),
                 direct_path.display()
             ),
-            (Some(_), None) => format!("w_s only, errors in {}", direct_path.display()),
-            (None, Some(_)) => format!("D_msd only, errors in {}", direct_path.display()),
-            (None, None) => "none".into(),
+            (true, false) => format!("w_s only, errors in {}", direct_path.display()),
+            (false, true) => format!("D_msd only, errors in {}", direct_path.display()),
+            (false, false) if direct_written => {
+                format!("incomplete (see the notes): {}", direct_path.display())
+            }
+            (false, false) => "none".into(),
         },
     ]);
     for n in &conv.direct.notes {

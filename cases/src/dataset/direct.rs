@@ -231,20 +231,37 @@ pub(super) struct DirectInput<'a> {
 }
 
 /// `w_s` and `D_msd` of every window, where they can be measured; `notes` says why a column
-/// is absent.
+/// is absent or incomplete.
 #[derive(Debug, Clone, Default)]
 pub struct DirectColumns {
-    /// `w_s[w][b]` [m/s, positive: small spheres sink].
+    /// `w_s[w][b]` [m/s, positive: small spheres sink]; `NaN` where the bin holds no small
+    /// sphere in any snapshot of the window.
     pub w_s: Option<Vec<Vec<f64>>>,
     /// Its standard error, `NaN` where it cannot be estimated (a window of one snapshot with
     /// block errors).
     pub w_s_err: Option<Vec<Vec<f64>>>,
-    /// `D_msd` per window.
+    /// `D_msd` per window (`NaN` in a bin with fewer than 2 tracked particles).
     pub msd: Option<Vec<MsdProfile>>,
     /// The lag of `D_msd` [snapshots].
     pub lag_snapshots: Option<usize>,
     /// Why a column is absent.
     pub notes: Vec<String>,
+}
+
+impl DirectColumns {
+    /// Whether `w_s` is measured in every window and bin (then it is a dataset column).
+    pub fn w_s_complete(&self) -> bool {
+        self.w_s
+            .as_ref()
+            .is_some_and(|w| w.iter().flatten().all(|x| x.is_finite()))
+    }
+
+    /// Whether `D_msd` is measured in every window and bin (then it is a dataset column).
+    pub fn msd_complete(&self) -> bool {
+        self.msd
+            .as_ref()
+            .is_some_and(|m| m.iter().all(|p| p.d.iter().all(|x| x.is_finite())))
+    }
 }
 
 /// Measures `w_s` and `D_msd` per window (module docs). `w_s` of a window is the mean of its
@@ -270,7 +287,7 @@ pub(super) fn measure(inp: &DirectInput<'_>) -> Result<DirectColumns, DatasetErr
         series.push(segregation_velocity(s, spec, &p)?);
     }
     let mut means = Vec::with_capacity(ranges.len());
-    let mut missing = None;
+    let (mut missing, mut first_missing) = (0usize, None);
     for r in ranges {
         let m: Vec<f64> = (0..nb)
             .map(|b| {
@@ -286,44 +303,67 @@ pub(super) fn measure(inp: &DirectInput<'_>) -> Result<DirectColumns, DatasetErr
                 }
             })
             .collect();
-        if missing.is_none()
-            && let Some(b) = m.iter().position(|x| !x.is_finite())
-        {
-            missing = Some((b, flow[r.start].time));
+        for (b, x) in m.iter().enumerate() {
+            if !x.is_finite() {
+                missing += 1;
+                first_missing.get_or_insert((b, flow[r.start].time));
+            }
         }
         means.push(m);
     }
-    if let Some((b, t)) = missing {
+    if let Some((b, t)) = first_missing {
         out.notes.push(format!(
-            "w_s: the bin at y = {:.6} m holds no small sphere in any snapshot of the window \
-             starting at t = {t} s (before the time offset), so the column is left out (use \
-             fewer bins)",
+            "w_s: {missing} bin(s) of the {} windows hold no small sphere in any snapshot (the \
+             first at y = {:.6} m in the window starting at t = {t} s, before the time offset), \
+             so w_s is left out of profiles.csv (a column is on every row or none); direct.csv \
+             has it, blank there",
+            ranges.len(),
             (b as f64 + 0.5) * inp.height / nb as f64
         ));
-    } else {
-        let errs = if inp.correlated {
-            let filled: Vec<Vec<f64>> = ranges
-                .iter()
-                .enumerate()
-                .flat_map(|(w, r)| {
-                    let means = &means;
-                    series[r.clone()].iter().map(move |s| {
-                        (0..nb)
-                            .map(|b| if s[b].is_finite() { s[b] } else { means[w][b] })
-                            .collect()
-                    })
-                })
-                .collect();
-            correlated_errors(&filled, ranges, inp.interval).0
-        } else {
-            ranges
-                .iter()
-                .map(|r| block_errors(&series[r.clone()], nb, inp.blocks))
-                .collect()
-        };
-        out.w_s = Some(means);
-        out.w_s_err = Some(errs);
     }
+    // The value a frame without a small sphere in a bin takes in the error series: its
+    // window's mean, else the nearest window's of that bin (0 where the bin never has one).
+    let fill: Vec<Vec<f64>> = (0..ranges.len())
+        .map(|w| {
+            (0..nb)
+                .map(|b| {
+                    (0..ranges.len())
+                        .filter(|&v| means[v][b].is_finite())
+                        .min_by_key(|&v| v.abs_diff(w))
+                        .map_or(0.0, |v| means[v][b])
+                })
+                .collect()
+        })
+        .collect();
+    let mut errs: Vec<Vec<f64>> = if inp.correlated {
+        let filled: Vec<Vec<f64>> = ranges
+            .iter()
+            .enumerate()
+            .flat_map(|(w, r)| {
+                let fill = &fill;
+                series[r.clone()].iter().map(move |s| {
+                    (0..nb)
+                        .map(|b| if s[b].is_finite() { s[b] } else { fill[w][b] })
+                        .collect()
+                })
+            })
+            .collect();
+        correlated_errors(&filled, ranges, inp.interval).0
+    } else {
+        ranges
+            .iter()
+            .map(|r| block_errors(&series[r.clone()], nb, inp.blocks))
+            .collect()
+    };
+    for (e, m) in errs.iter_mut().zip(&means) {
+        for (e, m) in e.iter_mut().zip(m) {
+            if !m.is_finite() {
+                *e = f64::NAN;
+            }
+        }
+    }
+    out.w_s = Some(means);
+    out.w_s_err = Some(errs);
     // D_msd.
     if flow.len() < 2 || !(inp.interval > 0.0) {
         out.notes.push(format!(
@@ -414,14 +454,14 @@ pub(super) fn measure(inp: &DirectInput<'_>) -> Result<DirectColumns, DatasetErr
     if let Some((w, b, np)) = bad {
         out.notes.push(format!(
             "D_msd: the bin at y = {:.6} m of the window starting at t = {} s (before the time \
-             offset) has {np} tracked particle(s) over lags of {tau} s (needs 2), so the column \
-             is left out (use fewer bins, a shorter --msd-lag or longer windows)",
+             offset) has {np} tracked particle(s) over lags of {tau} s (needs 2), so D_msd is \
+             left out of profiles.csv; direct.csv has it, blank there (use fewer bins, a \
+             shorter --msd-lag or longer windows)",
             (b as f64 + 0.5) * inp.height / nb as f64,
             starts[w]
         ));
-    } else {
-        out.msd = Some(msd);
     }
+    out.msd = Some(msd);
     Ok(out)
 }
 

@@ -50,6 +50,12 @@
 //!    plus wall particles), `T` (total granular temperature `(T_xx + T_yy + T_zz) / 3`).
 //! 7. **Mixture**: `d_small` / `d_large` = twice the mean radius of the flowing small / other
 //!    particles, `c_mean` = small volume among all flowing volume (first snapshot).
+//! 8. **Direct measurements** ([`direct`], the definitions the chute recorder shares):
+//!    columns `w_s` (the small spheres' velocity along the profile axis relative to the
+//!    mixture, window mean, errors by the model of `c`) and `D_msd` (mean-square
+//!    displacements of the particles tracked by id over [`DatasetOptions::msd_lag`], binned
+//!    by their mean height over the lag); where the series cannot give one, it is left out
+//!    and [`Conversion::direct`] says why ([`DatasetOptions::require_direct`]: an error).
 
 use dem::fields::{
     AveragedProfile, Axis, FieldsError, Kernel, Profile, ProfileSpec, Snapshot, average_blocks,
@@ -436,7 +442,7 @@ pub fn dataset_from_snapshots(
         blocks: opts.blocks,
         msd_lag: opts.msd_lag,
     })?;
-    if opts.require_direct && (direct.w_s.is_none() || direct.msd.is_none()) {
+    if opts.require_direct && !(direct.w_s_complete() && direct.msd_complete()) {
         return Err(DatasetError::Data(format!(
             "the direct measurements were asked for but cannot be made: {}",
             direct.notes.join("; ")
@@ -515,10 +521,10 @@ pub fn dataset_from_snapshots(
             extra.insert("boundary".to_string(), boundary[wi][b]);
             // The initial profile takes the first window's direct measurements.
             let dw = flow_index.unwrap_or(0);
-            if let Some(ws) = &direct.w_s {
+            if let Some(ws) = direct.w_s.as_ref().filter(|_| direct.w_s_complete()) {
                 extra.insert("w_s".to_string(), ws[dw][b]);
             }
-            if let Some(m) = &direct.msd {
+            if let Some(m) = direct.msd.as_ref().filter(|_| direct.msd_complete()) {
                 extra.insert("D_msd".to_string(), m[dw].d[b]);
             }
             rows.push(Row {
@@ -585,7 +591,7 @@ pub fn dataset_from_snapshots(
          surface"
             .into(),
     );
-    if direct.w_s.is_some() {
+    if direct.w_s_complete() {
         provenance.insert(
             "w_s".into(),
             "velocity along the profile axis of the small spheres minus that of all flowing \
@@ -594,7 +600,7 @@ pub fn dataset_from_snapshots(
                 .into(),
         );
     }
-    if let (Some(_), Some(k)) = (&direct.msd, direct.lag_snapshots) {
+    if let (true, Some(k)) = (direct.msd_complete(), direct.lag_snapshots) {
         provenance.insert("msd_lag_s".into(), (k as f64 * interval).into());
         provenance.insert(
             "D_msd".into(),
