@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """The direct measurements of a coarse-grained chute against a fitted model.
 
-Usage: python3 direct_compare.py DATASET FIT.json [T_MIN]
+Usage: python3 direct_compare.py DATASET FIT.json [T_MIN [T_MAX]]
 
-DATASET: a folder written by `segflow coarse-grain` (profiles.csv with w_s and D_msd,
-direct.csv with their errors); FIT.json: `segflow fit DATASET --json` of a model made of
+DATASET: a folder written by `segflow coarse-grain` (profiles.csv, and direct.csv with
+w_s, D_msd and their errors); FIT.json: `segflow fit DATASET --json` of a model made of
 `asymmetric`, `diffusion_scale` and optionally `pressure_scaling` (the consensus model of
 docs/validation.md). Only the standard library is used.
 
@@ -15,7 +15,7 @@ mixture, advection and diffusion together: -F / c = w + D (dc/dy) / c. So the co
 made twice: the net velocity (the model's w + D_model (dc/dy)/c at the measured c against
 w_s), and the advective part (w against w_s - D_msd (dc/dy)/c). dc/dy by central
 differences between bin centres. Rows: the bins the fit compared (its observed_bins), the
-profile times >= T_MIN (default 0: every window after the initial profile).
+profile times in [T_MIN, T_MAX] (default: every window after the initial profile).
 """
 
 import csv
@@ -29,6 +29,7 @@ from pathlib import Path
 def main() -> None:
     ds_dir, fit_path = Path(sys.argv[1]), Path(sys.argv[2])
     t_min = float(sys.argv[3]) if len(sys.argv) > 3 else 0.0
+    t_max = float(sys.argv[4]) if len(sys.argv) > 4 else math.inf
     meta = tomllib.loads((ds_dir / "dataset.toml").read_text())
     d_s, d_l = meta["mixture"]["d_small"], meta["mixture"]["d_large"]
     height = meta["flow"]["height"]
@@ -44,7 +45,7 @@ def main() -> None:
     nb = len(rows) // len(times)
     out = []
     for ti, t in enumerate(times):
-        if ti == 0 or t < t_min:  # the initial profile repeats the first window
+        if ti == 0 or t < t_min or t > t_max:  # the initial profile repeats the first window
             continue
         block = rows[ti * nb:(ti + 1) * nb]
         eblock = err[ti * nb:(ti + 1) * nb]
@@ -59,8 +60,11 @@ def main() -> None:
             dcdy = (c[b + 1] - c[b - 1]) / (y[b + 1] - y[b - 1])
             gp = 1.0 if lam is None else (lam + height / (2 * d_m)) / (lam + (height - y[b]) / d_m)
             w_model = d0 / r1 * (1 - dbar) * (beta + alpha * (1 - c[b])) * gp
-            ws, ws_err = float(block[b]["w_s"]), float(eblock[b]["w_s_err"] or "nan")
-            dm, dm_err = float(block[b]["D_msd"]), float(eblock[b]["D_msd_err"] or "nan")
+            e = eblock[b]
+            if not (e["w_s"] and e["D_msd"]):  # blank: not measured in this bin
+                continue
+            ws, ws_err = float(e["w_s"]), float(e["w_s_err"] or "nan")
+            dm, dm_err = float(e["D_msd"]), float(e["D_msd_err"] or "nan")
             out.append(dict(t=t, b=b, y=y[b], c=c[b], g=g[b], gbar=gbar, ws=ws, ws_err=ws_err,
                             dm=dm, dm_err=dm_err, d0=d0, w_model=w_model,
                             net_model=w_model + d0 * dcdy / c[b],
@@ -73,7 +77,7 @@ def main() -> None:
         # standard error of the mean of the rows' values from their own stated errors
         return math.sqrt(sum(r[k] ** 2 for r in out)) / len(out)
 
-    print(f"rows compared: {len(out)} (bins {sorted(observed)}, t >= {t_min})")
+    print(f"rows compared: {len(out)} (bins {sorted(observed)}, t in [{t_min}, {t_max}])")
     print(f"w_s (net, DEM)            {mean('ws'):.3e} +- {se('ws_err'):.1e} m/s")
     print(f"net velocity, model       {mean('net_model'):.3e} m/s")
     print(f"advective part, DEM       {mean('adv'):.3e} m/s  (w_s - D_msd (dc/dy)/c)")
