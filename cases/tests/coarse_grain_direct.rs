@@ -129,13 +129,11 @@ fn d_msd_of_a_random_walk_does_not_depend_on_the_lag_and_removes_the_drift() {
         assert_eq!(conv.direct.lag_snapshots, Some((lag / DT).round() as usize));
         d.push(conv.direct.msd.unwrap());
     }
-    for w in 0..4 {
+    assert!(d.iter().all(|per_lag| per_lag.len() == 4));
+    for m in d.iter().flatten() {
         for b in 0..5 {
-            let (a, c) = (&d[0][w], &d[1][w]);
-            for m in [a, c] {
-                let z = (m.d[b] - D_TRUE) / m.err[b];
-                assert!(z.abs() < 4.0, "lag {}: {} +- {}", m.lag, m.d[b], m.err[b]);
-            }
+            let z = (m.d[b] - D_TRUE) / m.err[b];
+            assert!(z.abs() < 4.0, "lag {}: {} +- {}", m.lag, m.d[b], m.err[b]);
         }
     }
     // Without the drift removal the common drift would add (DRIFT tau)^2 / (2 tau) = 3e-7

@@ -365,7 +365,7 @@ pub(super) fn measure(inp: &DirectInput<'_>) -> Result<DirectColumns, DatasetErr
     out.w_s = Some(means);
     out.w_s_err = Some(errs);
     // D_msd.
-    if flow.len() < 2 || !(inp.interval > 0.0) {
+    if flow.len() < 2 || !(inp.interval > 0.0 && inp.interval.is_finite()) {
         out.notes.push(format!(
             "D_msd: needs at least 2 flow snapshots at distinct times (the series has {})",
             flow.len()
