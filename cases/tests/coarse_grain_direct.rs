@@ -96,6 +96,9 @@ fn w_s_and_d_msd_of_a_known_drift_and_random_walk_agree_within_their_errors() {
         // The dataset columns are the window values.
         assert_eq!(row.get("w_s"), Some(ws[w][b]));
         assert_eq!(row.get("D_msd"), Some(msd[w].d[b]));
+        // and so are their errors
+        assert_eq!(row.get("w_s_err"), Some(we[w][b]));
+        assert_eq!(row.get("D_msd_err"), Some(msd[w].err[b]));
         let want = A_SINK * (1.0 - row.c);
         let zw = (ws[w][b] - want) / we[w][b];
         let zd = (msd[w].d[b] - D_TRUE) / msd[w].err[b];

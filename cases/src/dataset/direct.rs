@@ -256,6 +256,26 @@ impl DirectColumns {
             .is_some_and(|w| w.iter().flatten().all(|x| x.is_finite()))
     }
 
+    /// Whether the error of `w_s` is known in every window and bin (then `w_s_err` is a
+    /// dataset column beside `w_s`).
+    pub fn w_s_err_complete(&self) -> bool {
+        self.w_s_complete()
+            && self
+                .w_s_err
+                .as_ref()
+                .is_some_and(|w| w.iter().flatten().all(|x| x.is_finite() && *x >= 0.0))
+    }
+
+    /// Whether the error of `D_msd` is known in every window and bin (then `D_msd_err` is a
+    /// dataset column beside `D_msd`).
+    pub fn msd_err_complete(&self) -> bool {
+        self.msd_complete()
+            && self.msd.as_ref().is_some_and(|m| {
+                m.iter()
+                    .all(|p| p.err.iter().all(|x| x.is_finite() && *x >= 0.0))
+            })
+    }
+
     /// Whether `D_msd` is measured in every window and bin (then it is a dataset column).
     pub fn msd_complete(&self) -> bool {
         self.msd

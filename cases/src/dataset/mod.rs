@@ -524,8 +524,18 @@ pub fn dataset_from_snapshots(
             if let Some(ws) = direct.w_s.as_ref().filter(|_| direct.w_s_complete()) {
                 extra.insert("w_s".to_string(), ws[dw][b]);
             }
+            if let Some(e) = direct
+                .w_s_err
+                .as_ref()
+                .filter(|_| direct.w_s_err_complete())
+            {
+                extra.insert("w_s_err".to_string(), e[dw][b]);
+            }
             if let Some(m) = direct.msd.as_ref().filter(|_| direct.msd_complete()) {
                 extra.insert("D_msd".to_string(), m[dw].d[b]);
+                if direct.msd_err_complete() {
+                    extra.insert("D_msd_err".to_string(), m[dw].err[b]);
+                }
             }
             rows.push(Row {
                 t: a.time - opts.time_offset,
@@ -595,8 +605,8 @@ pub fn dataset_from_snapshots(
         provenance.insert(
             "w_s".into(),
             "velocity along the profile axis of the small spheres minus that of all flowing \
-             spheres, sign flipped (positive: sinking), window mean of every snapshot; errors \
-             in direct.csv"
+             spheres, sign flipped (positive: sinking), window mean of every snapshot; its standard \
+             error (w_s_err, the error model of c) beside it and in direct.csv"
                 .into(),
         );
     }
@@ -607,7 +617,8 @@ pub fn dataset_from_snapshots(
             format!(
                 "(<dz^2> - <dz>^2) / (2 tau) of the flowing particles tracked by id over lags of \
                  {k} snapshots, binned by their mean height over the lag, lags assigned to the \
-                 window of their mid-time; errors in direct.csv"
+                 window of their mid-time; its standard error (D_msd_err, particles as \
+                 clusters) beside it and in direct.csv"
             )
             .into(),
         );

@@ -103,7 +103,16 @@ impl Row {
 ///   [m/s, positive downward, as `w`].
 /// - `D_msd`: diffusivity from the mean-square displacement normal to the base [m^2/s],
 ///   `>= 0`.
-pub const EXTRA_COLUMNS: [&str; 6] = ["boundary", "c_err_rep", "p", "I", "w_s", "D_msd"];
+pub const EXTRA_COLUMNS: [&str; 8] = [
+    "boundary",
+    "c_err_rep",
+    "p",
+    "I",
+    "w_s",
+    "w_s_err",
+    "D_msd",
+    "D_msd_err",
+];
 
 /// A dataset: the mixture, the flow depth and the profile rows.
 ///
@@ -284,7 +293,7 @@ struct TomlFile {
 
 /// The unit of every profile column (`"1"`: dimensionless), as the optional `[units]` table
 /// of `dataset.toml` states them.
-pub const COLUMN_UNITS: [(&str, &str); 14] = [
+pub const COLUMN_UNITS: [(&str, &str); 16] = [
     ("t", "s"),
     ("y", "m"),
     ("c", "1"),
@@ -298,7 +307,9 @@ pub const COLUMN_UNITS: [(&str, &str); 14] = [
     ("p", "Pa"),
     ("I", "1"),
     ("w_s", "m/s"),
+    ("w_s_err", "m/s"),
     ("D_msd", "m^2/s"),
+    ("D_msd_err", "m^2/s"),
 ];
 
 /// The unit of the profile column `column` ([`COLUMN_UNITS`]).
