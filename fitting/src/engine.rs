@@ -16,8 +16,24 @@
 
 use crate::lm::BoundedLevenbergMarquardt;
 use crate::problem::{Forward, ModelOutput, Residuals};
-use argmin::core::{Executor, Jacobian, State};
+use argmin::core::{Executor, State};
 use rayon::prelude::*;
+
+/// Which stages of the engine run (with a coarse model).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Stages {
+    /// Screening and polishing on the coarse model, refinement on the full model.
+    #[default]
+    All,
+    /// Screening and polishing on the coarse model only: the fit is reported at the best
+    /// coarse minimum, evaluated on the full model with its covariance there, and
+    /// [`RawFit::seeds`] holds the minima the refinement would start from (refine them later
+    /// with [`Stages::Refine`]). Without a coarse model it is [`Stages::All`].
+    Coarse,
+    /// Only the refinement on the full model, from the informed starts (a
+    /// [`Stages::Coarse`] fit's seeds): no screening, no polishing.
+    Refine,
+}
 
 /// Settings of the multi-start least-squares engine.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,6 +49,15 @@ pub struct EngineOptions {
     pub fd_step: f64,
     /// Two minima whose `chi^2` agree to this relative tolerance are the same (default 1e-6).
     pub agree_rtol: f64,
+    /// Statistical convergence of the refinement on the full model after a coarse model's
+    /// polishing (runs without a coarse model keep the strict tests): stop once the
+    /// Gauss-Newton predicted decrease of `chi^2` is below `refine_chi2_tol * max(1,
+    /// chi^2_red)`, i.e. the point is within `sqrt(refine_chi2_tol)` standard errors of the
+    /// local minimum ([`crate::lm::BoundedLevenbergMarquardt::chi2_tol`]). Default 1e-3
+    /// (0.03 standard errors); 0 leaves only the relative `chi^2` and step tests.
+    pub refine_chi2_tol: f64,
+    /// Which stages run (default all).
+    pub stages: Stages,
 }
 
 impl Default for EngineOptions {
@@ -43,6 +68,8 @@ impl Default for EngineOptions {
             max_iters: 60,
             fd_step: 1e-4,
             agree_rtol: 1e-6,
+            refine_chi2_tol: 1e-3,
+            stages: Stages::All,
         }
     }
 }
@@ -88,6 +115,14 @@ pub struct RawFit {
     pub polish_runs: usize,
     /// Whether the best run ended by its convergence test (not the iteration limit).
     pub converged: bool,
+    /// The starting points (natural units) of the refinement on the full model: the coarse
+    /// minima within reach of the best one ([`Stages::Refine`] starts from them).
+    pub seeds: Vec<Vec<f64>>,
+    /// The Gauss-Newton predicted decrease of `chi^2` from the reported point,
+    /// `g^T (J^T J)^{-1} g` over every parameter (bounds ignored; infinite where `J^T J` is
+    /// singular, 0 where every parameter is on a bound): how much further the minimum of the
+    /// local quadratic model lies.
+    pub predicted_decrease: f64,
 }
 
 /// Why a fit failed.
@@ -125,8 +160,13 @@ fn lm_run<F: Forward>(
     lower: &[f64],
     upper: &[f64],
     max_iters: u64,
+    chi2_tol: f64,
 ) -> Result<(Vec<f64>, f64, bool), EngineError> {
-    let solver = BoundedLevenbergMarquardt::new(lower.to_vec(), upper.to_vec());
+    let mut solver = BoundedLevenbergMarquardt::new(lower.to_vec(), upper.to_vec());
+    if chi2_tol > 0.0 {
+        let dof = res.observed.len().saturating_sub(u0.len()) as f64;
+        solver.chi2_tol = Some((chi2_tol, dof));
+    }
     let run = Executor::new(res, solver)
         .configure(|s| s.param(u0.to_vec()).max_iters(max_iters))
         .run()
@@ -275,8 +315,22 @@ pub fn fit<F: Forward>(
         }
         starts.push(u);
     }
-    let screened: Vec<f64> = starts.par_iter().map(|u| screen_res.chi2(u)).collect();
-    if screened.iter().all(|c| !c.is_finite()) {
+    let refine_only = opts.stages == Stages::Refine;
+    if refine_only {
+        // Only the informed starts, refined on the full model.
+        starts.truncate(n_informed - 1);
+        if starts.is_empty() {
+            return Err(EngineError::Optimiser(
+                "refinement without a starting point".into(),
+            ));
+        }
+    }
+    let screened: Vec<f64> = if refine_only {
+        Vec::new()
+    } else {
+        starts.par_iter().map(|u| screen_res.chi2(u)).collect()
+    };
+    if !refine_only && screened.iter().all(|c| !c.is_finite()) {
         let first = match forward.evaluate(&res.natural(&starts[0])) {
             Err(e) => e,
             // The model evaluates but chi^2 is not finite: the weighted residuals overflow
@@ -300,10 +354,11 @@ pub fn fit<F: Forward>(
         });
     }
     // Polishing order: informed starts and the default first, then screened points by chi^2.
-    let mut order: Vec<usize> = (0..n_informed)
+    let n_screened = screened.len();
+    let mut order: Vec<usize> = (0..n_informed.min(n_screened))
         .filter(|&i| screened[i].is_finite())
         .collect();
-    let mut rest: Vec<usize> = (n_informed..starts.len())
+    let mut rest: Vec<usize> = (n_informed.min(n_screened)..n_screened)
         .filter(|&i| screened[i].is_finite())
         .collect();
     rest.sort_by(|&a, &b| screened[a].total_cmp(&screened[b]).then(a.cmp(&b)));
@@ -333,7 +388,9 @@ pub fn fit<F: Forward>(
             continue;
         }
         polish_runs += 1;
-        let (u, cost, converged) = lm_run(screen_res, &starts[i], &lower, &upper, opts.max_iters)?;
+        // The polishing runs keep the strict tests (their minima are compared).
+        let (u, cost, converged) =
+            lm_run(screen_res, &starts[i], &lower, &upper, opts.max_iters, 0.0)?;
         let agrees = minima
             .iter()
             .any(|(_, m)| (m - cost).abs() <= opts.agree_rtol * m.max(1.0));
@@ -346,20 +403,35 @@ pub fn fit<F: Forward>(
             break;
         }
     }
-    if coarse.is_some() {
+    let mut seeds: Vec<Vec<f64>> = Vec::new();
+    if refine_only {
+        seeds = starts.clone();
+    } else if coarse.is_some() {
         // Refine on the full model from the coarse minima within reach of the best one (a
         // near-degenerate pair of minima may swap order on the finer grid).
         minima.sort_by(|a, b| a.1.total_cmp(&b.1));
         let reach = minima.first().map(|m| m.1).unwrap_or(0.0);
-        let mut fine: Option<(Vec<f64>, f64, bool)> = None;
-        let mut seeds: Vec<Vec<f64>> = Vec::new();
         for (u, c) in &minima {
             if seeds.len() < 2 && *c <= reach * 1.01 + 4.0 && !seeds.iter().any(|v| near(v, u)) {
                 seeds.push(u.clone());
             }
         }
-        for u0 in seeds {
-            let (u, cost, converged) = lm_run(&res, &u0, &lower, &upper, opts.max_iters)?;
+    }
+    if coarse.is_some() && opts.stages == Stages::Coarse {
+        // Reported at the best coarse minimum (the first seed); refined later if at all.
+        let conv = best.as_ref().is_some_and(|b| b.2);
+        best = seeds.first().map(|u| (u.clone(), f64::NAN, conv));
+    } else if refine_only || coarse.is_some() {
+        let mut fine: Option<(Vec<f64>, f64, bool)> = None;
+        for u0 in seeds.clone() {
+            let (u, cost, converged) = lm_run(
+                &res,
+                &u0,
+                &lower,
+                &upper,
+                opts.max_iters,
+                opts.refine_chi2_tol,
+            )?;
             polish_runs += 1;
             if fine.as_ref().is_none_or(|(_, bc, _)| cost < *bc) {
                 fine = Some((u, cost, converged));
@@ -368,14 +440,11 @@ pub fn fit<F: Forward>(
         best = fine;
     }
     let (u, _, converged) = best.ok_or_else(|| EngineError::Optimiser("no run made".into()))?;
-    let residuals = res
-        .residuals(&u)
-        .ok_or_else(|| EngineError::Optimiser("the model fails at the minimum".into()))?;
-    let chi2: f64 = residuals.iter().map(|r| r * r).sum();
     let params = res.natural(&u);
-    let output = forward
-        .evaluate(&params)
+    let (output, residuals) = res
+        .output_and_residuals(&u)
         .map_err(|e| EngineError::Optimiser(format!("the model fails at the minimum: {e}")))?;
+    let chi2: f64 = residuals.iter().map(|r| r * r).sum();
     let at_bound: Vec<Option<Bound>> = (0..p)
         .map(|i| {
             let tol = 1e-8 * span[i];
@@ -393,10 +462,28 @@ pub fn fit<F: Forward>(
     let free: Vec<usize> = (0..p).filter(|&i| at_bound[i].is_none()).collect();
     let mut cov_u = vec![vec![0.0; p]; p];
     let mut undetermined = vec![false; p];
+    let mut predicted_decrease = 0.0;
     if !free.is_empty() {
-        let jac = (&res)
-            .jacobian(&u)
+        let jac = res
+            .jacobian_from(&u, &residuals)
             .map_err(|e| EngineError::Optimiser(e.to_string()))?;
+        // Over every parameter, also those on a bound (a refinement may move them off it):
+        // the unconstrained decrease is at least the constrained one. Unknown (infinite)
+        // where J^T J is singular.
+        let g_all: Vec<f64> = (0..p)
+            .map(|i| jac.iter().zip(&residuals).map(|(row, r)| row[i] * r).sum())
+            .collect();
+        let a_all: Vec<Vec<f64>> = (0..p)
+            .map(|i| {
+                (0..p)
+                    .map(|j| jac.iter().map(|row| row[i] * row[j]).sum())
+                    .collect()
+            })
+            .collect();
+        predicted_decrease = crate::linalg::cholesky_solve(&a_all, &g_all)
+            .map(|x| g_all.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>())
+            .filter(|d| d.is_finite())
+            .map_or(f64::INFINITY, |d| d.max(0.0));
         let a: Vec<Vec<f64>> = free
             .iter()
             .map(|&i| {
@@ -430,6 +517,8 @@ pub fn fit<F: Forward>(
         coarse_evaluations,
         polish_runs,
         converged,
+        seeds: seeds.iter().map(|u| res.natural(u)).collect(),
+        predicted_decrease,
     })
 }
 
@@ -442,6 +531,8 @@ mod tests {
     struct Saturating {
         params: Vec<ParamInfo>,
         t: Vec<f64>,
+        /// Relative error growing in time (0: exact).
+        bias: f64,
     }
     impl Forward for Saturating {
         fn params(&self) -> &[ParamInfo] {
@@ -451,7 +542,7 @@ mod tests {
             let c: Vec<f64> = self
                 .t
                 .iter()
-                .map(|t| p[0] * (1.0 - (-t / p[1]).exp()))
+                .map(|t| p[0] * (1.0 - (-t / p[1]).exp()) * (1.0 + self.bias * t))
                 .collect();
             Ok(ModelOutput {
                 c: vec![c],
@@ -480,6 +571,7 @@ mod tests {
                 },
             ],
             t: (1..=40).map(|i| i as f64 * 0.5).collect(),
+            bias: 0.0,
         }
     }
 
@@ -505,6 +597,91 @@ mod tests {
         assert_eq!(f.cov_scale, 1.0);
         assert!(f.cov_u[0][0] > 0.0 && f.cov_u[1][1] > 0.0);
         assert!(f.at_bound.iter().all(|b| b.is_none()));
+    }
+
+    /// The saturating model with a small discretisation-like error: a stand-in coarse model.
+    fn biased(lower_a: f64) -> Saturating {
+        Saturating {
+            bias: 0.002,
+            ..model(lower_a)
+        }
+    }
+
+    /// Data of the saturating model with a deterministic +-0.01 pattern.
+    fn noisy_data(m: &Saturating) -> Vec<f64> {
+        let mut obs = m.evaluate(&[0.6, 7.0]).unwrap().c.concat();
+        for (i, o) in obs.iter_mut().enumerate() {
+            *o += if i % 3 == 0 { 0.01 } else { -0.005 };
+        }
+        obs
+    }
+
+    #[test]
+    fn coarse_then_refine_from_the_seeds_is_the_one_pass_fit() {
+        let (m, coarse) = (model(1e-2), biased(1e-2));
+        let obs = noisy_data(&m);
+        let sigma = vec![0.01; obs.len()];
+        let all = fit(
+            &m,
+            Some(&coarse),
+            &obs,
+            &sigma,
+            &Starts::default(),
+            &EngineOptions::default(),
+        )
+        .unwrap();
+        let o = EngineOptions {
+            stages: Stages::Coarse,
+            ..EngineOptions::default()
+        };
+        let first = fit(&m, Some(&coarse), &obs, &sigma, &Starts::default(), &o).unwrap();
+        assert!(!first.seeds.is_empty());
+        // At the coarse minimum the full model's chi^2 is above the refined one, by about
+        // the predicted decrease.
+        assert!(first.chi2 > all.chi2, "{} vs {}", first.chi2, all.chi2);
+        let gap = first.chi2 - all.chi2;
+        assert!(
+            gap <= 2.0 * first.predicted_decrease && gap >= 0.5 * first.predicted_decrease,
+            "gap {gap} predicted {}",
+            first.predicted_decrease
+        );
+        let o = EngineOptions {
+            stages: Stages::Refine,
+            ..EngineOptions::default()
+        };
+        let starts = Starts {
+            informed: first.seeds.clone(),
+            screen_only: None,
+        };
+        let refined = fit(&m, Some(&coarse), &obs, &sigma, &starts, &o).unwrap();
+        assert_eq!(refined.params, all.params);
+        assert_eq!(refined.chi2, all.chi2);
+        assert!(refined.predicted_decrease < 1e-3 * (all.chi2 / 38.0).max(1.0));
+    }
+
+    #[test]
+    fn the_statistical_stop_lands_within_its_fraction_of_a_standard_error() {
+        let m = model(1e-2);
+        let obs = noisy_data(&m);
+        let sigma = vec![0.01; obs.len()];
+        let strict = EngineOptions {
+            refine_chi2_tol: 0.0,
+            ..EngineOptions::default()
+        };
+        let coarse = biased(1e-2);
+        let exact = fit(&m, Some(&coarse), &obs, &sigma, &Starts::default(), &strict).unwrap();
+        let o = EngineOptions {
+            refine_chi2_tol: 1e-2,
+            ..EngineOptions::default()
+        };
+        let loose = fit(&m, Some(&coarse), &obs, &sigma, &Starts::default(), &o).unwrap();
+        for i in 0..2 {
+            let sd = exact.cov_u[i][i].sqrt();
+            let z = (loose.u[i] - exact.u[i]) / sd;
+            // sqrt(1e-2) = 0.1 standard errors at most (quadratic model).
+            assert!(z.abs() <= 0.1, "parameter {i}: {z} standard errors");
+        }
+        assert!(loose.chi2 - exact.chi2 <= 1e-2 * (exact.chi2 / 38.0).max(1.0));
     }
 
     #[test]

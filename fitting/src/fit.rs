@@ -44,6 +44,10 @@ pub struct FitOptions {
     /// (default: about 24 cells over the depth, `rtol = 1e-3`, no Richardson extrapolation);
     /// `None` uses `solver` throughout.
     pub coarse_solver: Option<SolverOptions>,
+    /// Pieces per interval of a measured flow history on the coarse model (at most the
+    /// measurement's own [`Measurement::pieces`]): fewer solver stops where only a seed for
+    /// the full model is sought.
+    pub coarse_pieces: usize,
     /// Multi-start least-squares settings.
     pub engine: EngineOptions,
     /// How the model meets the measurement (flow used, boundary-layer bins, layering term).
@@ -63,6 +67,7 @@ impl Default for FitOptions {
                 extrapolate: false,
                 ..SolverOptions::default()
             }),
+            coarse_pieces: 1,
             engine: EngineOptions::default(),
             measurement: Measurement::default(),
             progress: crate::progress::Progress::default(),
@@ -258,6 +263,19 @@ pub struct Fit {
     /// `k_D` the model was fitted with unless an effect fits it (the problem's).
     #[serde(skip)]
     pub base_k_d: f64,
+    /// Whether the reported minimum is the full model's own (refined on it): `false` for a
+    /// fit stopped at the coarse model's minimum ([`crate::engine::Stages::Coarse`]), whose
+    /// statistics are the full model's at that point (its `chi2` an upper bound of the
+    /// refined one).
+    pub refined: bool,
+    /// The Gauss-Newton predicted decrease of `chi2` from the reported point (see
+    /// [`crate::engine::RawFit::predicted_decrease`]).
+    #[serde(skip)]
+    pub predicted_decrease: f64,
+    /// The starting points of the refinement (natural units, see
+    /// [`crate::engine::RawFit::seeds`]).
+    #[serde(skip)]
+    pub seeds: Vec<Vec<f64>>,
 }
 
 impl Fit {
@@ -389,12 +407,16 @@ pub fn fit_with_starts(
     );
     forward.progress = opts.progress.clone();
     let coarse = opts.coarse_solver.as_ref().map(|c| {
+        let coarse_measurement = Measurement {
+            pieces: opts.measurement.pieces.min(opts.coarse_pieces.max(1)),
+            ..opts.measurement
+        };
         let mut f = ContinuumForward::with_measurement(
             model.clone(),
             dataset,
             profiles,
             coarse_for(c, profiles.n_bins()),
-            &opts.measurement,
+            &coarse_measurement,
         );
         f.progress = opts.progress.clone();
         f
@@ -423,6 +445,7 @@ pub fn fit_with_starts(
         source,
     })?;
     let mut fit = summarise(dataset, profiles, &view, model, &forward, &raw, &sigma);
+    fit.refined = !(coarse.is_some() && opts.engine.stages == engine::Stages::Coarse);
     fit.measurement = opts.measurement;
     fit.observed_bins = forward.observe.clone();
     Ok(fit)
@@ -524,6 +547,9 @@ fn summarise(
         observed_bins: (0..profiles.n_bins()).collect(),
         fitted_model: model.clone(),
         base_k_d: forward.problem.k_d,
+        refined: true,
+        predicted_decrease: raw.predicted_decrease,
+        seeds: raw.seeds.clone(),
     }
 }
 

@@ -6,7 +6,12 @@
 //! grows tenfold and the step is retried. A parameter sitting on a bound whose gradient points
 //! out of the box is held fixed for the iteration (an active-set projection), so the others can
 //! still move. Convergence: relative decrease of `chi^2` below `ftol` on an accepted step, or a
-//! step below `xtol` in every coordinate, or `lambda` beyond `lambda_max` (no descent left).
+//! step below `xtol` in every coordinate, or `lambda` beyond `lambda_max` (no descent left),
+//! or (with [`BoundedLevenbergMarquardt::chi2_tol`]) the Gauss-Newton model predicting less
+//! than `chi2_tol * max(1, chi^2 / dof)` of further decrease: the predicted decrease
+//! `g^T (J^T J)^{-1} g` (`g = J^T r`, free parameters only) is the squared distance to the
+//! minimum of the local quadratic model in units of the parameters' standard errors times
+//! `max(1, chi^2_red)`, so the point is within `sqrt(chi2_tol)` standard errors of it.
 //! Reference: Nocedal & Wright, Numerical Optimization (2006), ch. 10.3; Moré (1978).
 
 use crate::linalg::cholesky_solve;
@@ -33,6 +38,10 @@ pub struct BoundedLevenbergMarquardt {
     pub ftol: f64,
     /// Step size (optimiser coordinates) that counts as converged (default 1e-7).
     pub xtol: f64,
+    /// Statistical convergence: stop once the Gauss-Newton predicted decrease of `chi^2` is
+    /// below `tol * max(1, chi^2 / dof)`; `None` (default) leaves only the tests above.
+    /// Given as `(tol, dof)`.
+    pub chi2_tol: Option<(f64, f64)>,
     converged: bool,
 }
 
@@ -46,6 +55,7 @@ impl BoundedLevenbergMarquardt {
             lambda_max: 1e10,
             ftol: 1e-9,
             xtol: 1e-7,
+            chi2_tol: None,
             converged: false,
         }
     }
@@ -127,6 +137,21 @@ where
             return Ok((state, None));
         }
         let dmax = free.iter().map(|&i| a[i][i]).fold(0.0, f64::max);
+        if let Some((tol, dof)) = self.chi2_tol {
+            // Predicted decrease of the undamped (Gauss-Newton) step, g^T A^{-1} g.
+            let m: Vec<Vec<f64>> = free
+                .iter()
+                .map(|&i| free.iter().map(|&j| a[i][j]).collect())
+                .collect();
+            let gf: Vec<f64> = free.iter().map(|&i| g[i]).collect();
+            if let Some(x) = cholesky_solve(&m, &gf) {
+                let predicted: f64 = gf.iter().zip(&x).map(|(a, b)| a * b).sum();
+                if predicted.is_finite() && predicted <= tol * (cost / dof.max(1.0)).max(1.0) {
+                    self.converged = true;
+                    return Ok((state, None));
+                }
+            }
+        }
         loop {
             let m: Vec<Vec<f64>> = free
                 .iter()

@@ -91,11 +91,27 @@ impl<F: Forward> Residuals<'_, F> {
             .collect()
     }
 
+    /// The model output and the weighted residuals at `u` (one evaluation); an error where
+    /// the model fails or a residual is not finite.
+    pub fn output_and_residuals(&self, u: &[f64]) -> Result<(ModelOutput, Vec<f64>), String> {
+        self.evaluations
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let out = self.forward.evaluate(&self.natural(u))?;
+        let r = self
+            .weigh(&out)
+            .ok_or_else(|| "the weighted residuals are not finite".to_string())?;
+        Ok((out, r))
+    }
+
     /// Weighted residuals at optimiser coordinates `u`, or `None` when the model fails there.
     pub fn residuals(&self, u: &[f64]) -> Option<Vec<f64>> {
         self.evaluations
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let out = self.forward.evaluate(&self.natural(u)).ok()?;
+        self.weigh(&out)
+    }
+
+    fn weigh(&self, out: &ModelOutput) -> Option<Vec<f64>> {
         let r: Vec<f64> = out
             .c
             .iter()
@@ -140,6 +156,14 @@ impl<F: Forward> Jacobian for &Residuals<'_, F> {
             .ok_or_else(|| argmin::core::ArgminError::PotentialBug {
                 text: "Jacobian requested where the model fails".into(),
             })?;
+        self.jacobian_from(u, &r0)
+    }
+}
+
+impl<F: Forward> Residuals<'_, F> {
+    /// The Jacobian at `u` whose residuals `r0` are known (one evaluation fewer than
+    /// [`Jacobian::jacobian`]).
+    pub fn jacobian_from(&self, u: &[f64], r0: &[f64]) -> Result<Vec<Vec<f64>>, ArgminError> {
         let params = self.forward.params();
         let cols: Vec<Option<Vec<f64>>> = (0..u.len())
             .into_par_iter()
@@ -150,10 +174,10 @@ impl<F: Forward> Jacobian for &Residuals<'_, F> {
                 } else {
                     self.fd_step
                 };
-                let mut v = u.clone();
+                let mut v = u.to_vec();
                 v[j] += h;
                 self.residuals(&v)
-                    .map(|r| r.iter().zip(&r0).map(|(a, b)| (a - b) / h).collect())
+                    .map(|r| r.iter().zip(r0).map(|(a, b)| (a - b) / h).collect())
             })
             .collect();
         let n = r0.len();
