@@ -119,9 +119,9 @@ pub struct RawFit {
     /// minima within reach of the best one ([`Stages::Refine`] starts from them).
     pub seeds: Vec<Vec<f64>>,
     /// The Gauss-Newton predicted decrease of `chi^2` from the reported point,
-    /// `g^T (J^T J)^{-1} g` over every parameter (bounds ignored; infinite where `J^T J` is
-    /// singular, 0 where every parameter is on a bound): how much further the minimum of the
-    /// local quadratic model lies.
+    /// `g^T (J^T J)^+ g` over the parameters a refinement can move (free, or on a bound with
+    /// the descent pointing into the box; the pseudo-inverse leaves out directions the data
+    /// do not determine): how much further the minimum of the local quadratic model lies.
     pub predicted_decrease: f64,
 }
 
@@ -467,23 +467,42 @@ pub fn fit<F: Forward>(
         let jac = res
             .jacobian_from(&u, &residuals)
             .map_err(|e| EngineError::Optimiser(e.to_string()))?;
-        // Over every parameter, also those on a bound (a refinement may move them off it):
-        // the unconstrained decrease is at least the constrained one. Unknown (infinite)
-        // where J^T J is singular.
+        // Over the parameters the refinement can move: the free ones and those on a bound
+        // whose descent direction points into the box (the active set of the
+        // Levenberg-Marquardt runs). Directions the data do not determine (no curvature,
+        // hence no gradient) are left out (pseudo-inverse).
         let g_all: Vec<f64> = (0..p)
             .map(|i| jac.iter().zip(&residuals).map(|(row, r)| row[i] * r).sum())
             .collect();
-        let a_all: Vec<Vec<f64>> = (0..p)
-            .map(|i| {
-                (0..p)
-                    .map(|j| jac.iter().map(|row| row[i] * row[j]).sum())
+        let movable: Vec<usize> = (0..p)
+            .filter(|&i| match at_bound[i] {
+                None => true,
+                Some(Bound::Lower) => g_all[i] < 0.0,
+                Some(Bound::Upper) => g_all[i] > 0.0,
+            })
+            .collect();
+        let a_mov: Vec<Vec<f64>> = movable
+            .iter()
+            .map(|&i| {
+                movable
+                    .iter()
+                    .map(|&j| jac.iter().map(|row| row[i] * row[j]).sum())
                     .collect()
             })
             .collect();
-        predicted_decrease = crate::linalg::cholesky_solve(&a_all, &g_all)
-            .map(|x| g_all.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>())
-            .filter(|d| d.is_finite())
-            .map_or(f64::INFINITY, |d| d.max(0.0));
+        let (pinv, _) = crate::linalg::spd_inverse(&a_mov, 1e-12);
+        let d: f64 = (0..movable.len())
+            .map(|a| {
+                (0..movable.len())
+                    .map(|b| g_all[movable[a]] * pinv[a][b] * g_all[movable[b]])
+                    .sum::<f64>()
+            })
+            .sum();
+        predicted_decrease = if d.is_finite() {
+            d.max(0.0)
+        } else {
+            f64::INFINITY
+        };
         let a: Vec<Vec<f64>> = free
             .iter()
             .map(|&i| {
