@@ -51,8 +51,8 @@ pub struct EngineOptions {
     pub agree_rtol: f64,
     /// Statistical convergence of the refinement on the full model after a coarse model's
     /// polishing (runs without a coarse model keep the strict tests): stop once the
-    /// Gauss-Newton predicted decrease of `chi^2` is below `refine_chi2_tol * max(1,
-    /// chi^2_red)`, i.e. the point is within `sqrt(refine_chi2_tol)` standard errors of the
+    /// Gauss-Newton predicted decrease of `chi^2` is below `refine_chi2_tol *
+    /// chi^2_red`, i.e. the point is within `sqrt(refine_chi2_tol)` standard errors of the
     /// local minimum ([`crate::lm::BoundedLevenbergMarquardt::chi2_tol`]). Default 1e-3
     /// (0.03 standard errors); 0 leaves only the relative `chi^2` and step tests.
     pub refine_chi2_tol: f64,

@@ -8,10 +8,11 @@
 //! still move. Convergence: relative decrease of `chi^2` below `ftol` on an accepted step, or a
 //! step below `xtol` in every coordinate, or `lambda` beyond `lambda_max` (no descent left),
 //! or (with [`BoundedLevenbergMarquardt::chi2_tol`]) the Gauss-Newton model predicting less
-//! than `chi2_tol * max(1, chi^2 / dof)` of further decrease: the predicted decrease
+//! than `chi2_tol * chi^2 / dof` of further decrease: the predicted decrease
 //! `g^T (J^T J)^{-1} g` (`g = J^T r`, free parameters only) is the squared distance to the
 //! minimum of the local quadratic model in units of the parameters' standard errors times
-//! `max(1, chi^2_red)`, so the point is within `sqrt(chi2_tol)` standard errors of it.
+//! `chi^2_red`, so the point is within `sqrt(chi2_tol)` standard errors of it (no floor: on
+//! data the model reproduces to round-off, `chi^2 -> 0`, it converges to round-off).
 //! Reference: Nocedal & Wright, Numerical Optimization (2006), ch. 10.3; Moré (1978).
 
 use crate::linalg::cholesky_solve;
@@ -39,7 +40,7 @@ pub struct BoundedLevenbergMarquardt {
     /// Step size (optimiser coordinates) that counts as converged (default 1e-7).
     pub xtol: f64,
     /// Statistical convergence: stop once the Gauss-Newton predicted decrease of `chi^2` is
-    /// below `tol * max(1, chi^2 / dof)`; `None` (default) leaves only the tests above.
+    /// below `tol * chi^2 / dof`; `None` (default) leaves only the tests above.
     /// Given as `(tol, dof)`.
     pub chi2_tol: Option<(f64, f64)>,
     converged: bool,
@@ -146,7 +147,7 @@ where
             let gf: Vec<f64> = free.iter().map(|&i| g[i]).collect();
             if let Some(x) = cholesky_solve(&m, &gf) {
                 let predicted: f64 = gf.iter().zip(&x).map(|(a, b)| a * b).sum();
-                if predicted.is_finite() && predicted <= tol * (cost / dof.max(1.0)).max(1.0) {
+                if predicted.is_finite() && predicted <= tol * cost / dof.max(1.0) {
                     self.converged = true;
                     return Ok((state, None));
                 }
