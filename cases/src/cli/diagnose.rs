@@ -246,7 +246,11 @@ fn diagnosis_report(ds: &Dataset, d: &Diagnosis) -> String {
             .collect();
         rows.push(vec![
             c.effect.clone(),
-            format!("{:.1}", c.delta_aic),
+            if c.fit.refined {
+                format!("{:.1}", c.delta_aic)
+            } else {
+                format!("<= {:.1} *", c.delta_aic)
+            },
             c.p_value
                 .map(|p| format!("{p:.2e}"))
                 .unwrap_or_else(|| "-".into()),
@@ -263,6 +267,13 @@ fn diagnosis_report(ds: &Dataset, d: &Diagnosis) -> String {
         ]);
     }
     out.push_str(&table(&rows));
+    if d.candidates.iter().any(|c| !c.fit.refined) {
+        out.push_str(
+            "  * not refined on the full model: its statistics are at the coarse minimum, and \
+             delta AIC there is an upper bound (refining can only lower it) too high to \
+             compete with the best\n",
+        );
+    }
     for c in &d.candidates {
         out.push_str(&format!("  {}: {}\n", c.effect, c.explanation));
     }

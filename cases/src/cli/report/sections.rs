@@ -253,11 +253,18 @@ pub(super) fn section_failures(h: &mut String, diagnosis: Option<&Value>) {
         h.push_str("<table class=\"candidates\"><caption>candidate effects on the last diagnosed model (best first)</caption>\n<tr><th>effect</th><th>delta AIC</th><th>LR p</th><th>chi2_red</th><th>accepted</th><th>explanation</th></tr>\n");
         for x in c {
             let accepted = x.get("accepted").and_then(Value::as_bool).unwrap_or(false);
+            // not refined on the full model: delta AIC at the coarse minimum, an upper bound
+            let bound = if x.get("refined").and_then(Value::as_bool) == Some(false) {
+                "&le; "
+            } else {
+                ""
+            };
             let _ = writeln!(
                 h,
-                "<tr class=\"{}\"><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                "<tr class=\"{}\"><td><code>{}</code></td><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                 if accepted { "accepted" } else { "rejected" },
                 esc(x.get("effect").and_then(Value::as_str).unwrap_or("?")),
+                bound,
                 num(x.get("delta_aic")),
                 num(x.get("p_value")),
                 num(x.get("chi2_red")),
