@@ -22,7 +22,6 @@ use crate::engine::Starts;
 use crate::fit::{Fit, FitError, FitOptions, fit_with_starts};
 use crate::problem::Measurement;
 use crate::residuals::{ResidualAnalysis, analyse};
-use crate::stats::chi2_sf;
 use continuum::{Effect, Model};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -30,9 +29,11 @@ use std::sync::Arc;
 
 mod artefacts;
 mod auto;
+mod refine;
 
 use artefacts::{artefact_tries, separating_measurement};
 pub use auto::{AutoDiagnosis, Step, diagnose_auto};
+use refine::{judge, refine_competitors};
 
 /// Makes a fresh instance of an effect (a model takes ownership of its effects).
 pub type EffectFactory = Arc<dyn Fn() -> Box<dyn Effect> + Send + Sync>;
@@ -393,7 +394,6 @@ pub fn diagnose_fitted(
         })
         .collect();
     let base_values = base.values();
-    let k_base = base.n_params;
     let arts = artefact_tries(profiles, &base.measurement, dataset.d_large);
     opts.fit.progress.stage(
         &format!(
@@ -428,25 +428,21 @@ pub fn diagnose_fitted(
                 },
             };
             let fit = fit_with_starts(dataset, profiles, m, &starts, &fit_opts)?;
-            let df = fit.n_params.saturating_sub(k_base);
-            let lr = base.chi2 - fit.chi2;
-            let p_value = (df > 0).then(|| chi2_sf(lr.max(0.0), df as f64));
-            let delta_aic = fit.aic - base.aic;
-            let accepted =
-                delta_aic <= opts.accept_delta_aic && p_value.is_none_or(|p| p < opts.accept_p);
-            Ok(Candidate {
+            let mut c = Candidate {
                 effect: name.clone(),
                 explanation: explanation.clone(),
-                delta_aic,
-                p_value,
-                lr,
-                df,
-                accepted,
+                delta_aic: f64::NAN,
+                p_value: None,
+                lr: f64::NAN,
+                df: 0,
+                accepted: false,
                 fit,
                 model: m.clone(),
                 artefact: false,
                 measurement: base.measurement,
-            })
+            };
+            judge(&mut c, &base, opts);
+            Ok(c)
         })
         .inspect(|_| opts.fit.progress.advance(1))
         .collect();
@@ -495,25 +491,21 @@ pub fn diagnose_fitted(
                 ..opts.fit.clone()
             });
             let fit = fit_with_starts(dataset, profiles, model, &starts, &o)?;
-            let df = fit.n_params.saturating_sub(k_base);
-            let lr = base.chi2 - fit.chi2;
-            let p_value = (df > 0).then(|| chi2_sf(lr.max(0.0), df as f64));
-            let delta_aic = fit.aic - base.aic;
-            let accepted =
-                delta_aic <= opts.accept_delta_aic && p_value.is_none_or(|p| p < opts.accept_p);
-            Ok(Some(Candidate {
+            let mut c = Candidate {
                 effect: name.clone(),
                 explanation: explanation.clone(),
-                delta_aic,
-                p_value,
-                lr,
-                df,
-                accepted,
+                delta_aic: f64::NAN,
+                p_value: None,
+                lr: f64::NAN,
+                df: 0,
+                accepted: false,
                 fit,
                 model: model.clone(),
                 artefact: true,
                 measurement: *meas,
-            }))
+            };
+            judge(&mut c, &base, opts);
+            Ok(Some(c))
         })
         .inspect(|_| opts.fit.progress.advance(1))
         .collect();
@@ -582,114 +574,6 @@ pub fn diagnose_fitted(
         suggested,
         summary,
     })
-}
-
-/// The candidate of a fit: `delta AIC`, the likelihood ratio and the acceptance rule against
-/// the base fit.
-fn judge(c: &mut Candidate, base: &Fit, opts: &DiagnoseOptions) {
-    let df = c.fit.n_params.saturating_sub(base.n_params);
-    let lr = base.chi2 - c.fit.chi2;
-    let p_value = (df > 0).then(|| chi2_sf(lr.max(0.0), df as f64));
-    c.delta_aic = c.fit.aic - base.aic;
-    c.df = df;
-    c.lr = lr;
-    c.p_value = p_value;
-    c.accepted = c.delta_aic <= opts.accept_delta_aic && p_value.is_none_or(|p| p < opts.accept_p);
-}
-
-/// Refines on the full model the candidates (fitted on the coarse model only) that can still
-/// matter, and leaves the others at their coarse minimum.
-///
-/// A candidate at its coarse minimum has `chi2_0`, the full model's `chi^2` there: refining
-/// only lowers it (Levenberg-Marquardt accepts descending steps only), and by about the
-/// Gauss-Newton predicted decrease `g` ([`Fit::predicted_decrease`]). Its refined `delta AIC`
-/// is then at most `delta AIC_0` and taken to be at least the optimistic
-/// `delta AIC_0 - 5 g - 4` (the nonlinearity: on the LIGGGHTS datasets the actual decrease
-/// was up to 4.3 times `g` where the coarse minimum lies far from the full one). A candidate is
-/// refined when its optimistic value is within the indistinguishability window of the
-/// smallest `delta AIC_0` (so the best candidate, those within the window of it and their
-/// order are those of refining them all); and, where the best refined candidate is not
-/// accepted, every candidate whose optimistic value passes the acceptance threshold (so the
-/// first accepted one is the same). The others keep their statistics at the coarse minimum:
-/// an upper bound of their `delta AIC`, reported with `refined = false`.
-fn refine_competitors(
-    dataset: &Dataset,
-    profiles: &Profiles,
-    base: &Fit,
-    candidates: &mut Vec<Candidate>,
-    skipped: &mut Vec<(String, String)>,
-    opts: &DiagnoseOptions,
-) {
-    let optimistic = |c: &Candidate| c.delta_aic - 5.0 * c.fit.predicted_decrease - 4.0;
-    let mut failed: Vec<usize> = Vec::new();
-    loop {
-        let best_upper = candidates
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| !failed.contains(i))
-            .map(|(_, c)| c.delta_aic)
-            .fold(f64::INFINITY, f64::min);
-        let first_refined_accepted = candidates
-            .iter()
-            .enumerate()
-            .filter(|(i, c)| c.fit.refined && !failed.contains(i))
-            .min_by(|a, b| a.1.delta_aic.total_cmp(&b.1.delta_aic))
-            .map(|(_, c)| c.accepted);
-        let todo: Vec<usize> = candidates
-            .iter()
-            .enumerate()
-            .filter(|(i, c)| {
-                !c.fit.refined
-                    && !failed.contains(i)
-                    && (optimistic(c) <= best_upper + opts.indistinguishable_aic
-                        || (first_refined_accepted == Some(false)
-                            && optimistic(c) <= opts.accept_delta_aic))
-            })
-            .map(|(i, _)| i)
-            .collect();
-        if todo.is_empty() {
-            break;
-        }
-        let refits: Vec<Result<Fit, FitError>> = todo
-            .par_iter()
-            .map(|&i| {
-                let c = &candidates[i];
-                let mut o = FitOptions {
-                    measurement: c.measurement,
-                    ..opts.fit.clone()
-                };
-                o.engine.stages = crate::engine::Stages::Refine;
-                let starts = Starts {
-                    informed: c.fit.seeds.clone(),
-                    screen_only: None,
-                };
-                fit_with_starts(dataset, profiles, &c.model, &starts, &o).map(|mut f| {
-                    // The refinement's cost adds to the coarse stage's.
-                    f.evaluations += c.fit.evaluations;
-                    f.coarse_evaluations += c.fit.coarse_evaluations;
-                    f
-                })
-            })
-            .collect();
-        for (&i, r) in todo.iter().zip(refits) {
-            match r {
-                Ok(f) => {
-                    candidates[i].fit = f;
-                    judge(&mut candidates[i], base, opts);
-                }
-                Err(e) => {
-                    skipped.push((candidates[i].effect.clone(), format!("refit failed: {e}")));
-                    failed.push(i);
-                }
-            }
-        }
-    }
-    // A failed refinement is reported as skipped, as a failed fit is.
-    let mut i = 0;
-    candidates.retain(|_| {
-        i += 1;
-        !failed.contains(&(i - 1))
-    });
 }
 
 fn summarise(
