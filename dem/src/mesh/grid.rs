@@ -22,7 +22,7 @@ pub(crate) struct TriGrid {
 impl TriGrid {
     /// Heap bytes of the grid (allocated capacity).
     pub fn heap_bytes(&self) -> usize {
-        (self.start.capacity() + self.items.capacity()) * std::mem::size_of::<u32>()
+        crate::system::heap_bytes(&self.start) + crate::system::heap_bytes(&self.items)
     }
 
     /// The grid of `tris` (at least one). The cell side is the mean largest bounding-box

@@ -47,9 +47,7 @@ impl TriMesh {
     /// Heap bytes of the mesh: vertices, triangles, their planes and folds, and the grid
     /// (allocated capacity).
     pub fn heap_bytes(&self) -> usize {
-        fn cap<T>(v: &Vec<T>) -> usize {
-            v.capacity() * std::mem::size_of::<T>()
-        }
+        use crate::system::heap_bytes as cap;
         cap(&self.vertices)
             + cap(&self.triangles)
             + cap(&self.tris)

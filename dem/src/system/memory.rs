@@ -45,8 +45,8 @@ impl MemoryUse {
     }
 }
 
-/// Allocated bytes of a vector.
-fn cap<T>(v: &Vec<T>) -> usize {
+/// Allocated bytes of a vector (its capacity, not its length).
+pub(crate) fn cap<T>(v: &Vec<T>) -> usize {
     v.capacity() * std::mem::size_of::<T>()
 }
 

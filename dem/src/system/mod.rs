@@ -40,6 +40,7 @@ mod segment;
 
 pub use builder::{DEFAULT_PARALLEL_GRAIN, Parameters, SystemBuilder, WallMass};
 pub use memory::MemoryUse;
+pub(crate) use memory::cap as heap_bytes;
 pub(crate) use remove::REMOVED as REMOVED_ID;
 
 use crate::boundary::SimBox;
