@@ -231,15 +231,13 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
             "the initial profile's spatial-block errors (strips along --flow-axis)",
         )?;
     }
-    // Single-snapshot windows with block errors are strips along the flow axis.
+    // Single-snapshot windows with block errors are strips along the flow axis: refused
+    // here when asked for, and after the conversion when it chose them.
+    const STRIPS_NEED: &str = "spatial-block errors of single-snapshot windows (strips along \
+                               --flow-axis; give --window or --errors correlated)";
     let flow_axis_missing = frames.iter().any(|f| !f.has_position[fk]);
     if flow_axis_missing && args.errors == "blocks" && args.window.is_none() {
-        require_axis(
-            &frames,
-            fk,
-            "spatial-block errors of single-snapshot windows (strips along --flow-axis; give \
-             --window or --errors correlated)",
-        )?;
+        require_axis(&frames, fk, STRIPS_NEED)?;
     }
     let import = ImportOptions {
         wall_types: args.wall_types.clone(),
@@ -305,12 +303,7 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         }
     })?;
     if conv.spatial_blocks {
-        require_axis(
-            &frames,
-            fk,
-            "spatial-block errors of single-snapshot windows (strips along --flow-axis; give \
-             --window or --errors correlated)",
-        )?;
+        require_axis(&frames, fk, STRIPS_NEED)?;
     }
     conv.dataset
         .write(&args.out)

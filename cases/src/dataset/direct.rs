@@ -508,9 +508,8 @@ fn block_errors(frames: &[Vec<f64>], nb: usize, blocks: Option<usize>) -> Vec<f6
             if m.len() < 2 {
                 return f64::NAN;
             }
-            let n = m.len() as f64;
-            let mu = m.iter().sum::<f64>() / n;
-            (m.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
+            // the standard error of the mean of the block means
+            fitting::stats::mean_std(&m).1 / (m.len() as f64).sqrt()
         })
         .collect()
 }
