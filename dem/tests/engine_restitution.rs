@@ -231,3 +231,35 @@ fn linear_spring_dashpot_gives_exact_restitution() {
         }
     }
 }
+
+/// The soft-particle scaling of the finite chute (docs/models.md, "Finite chute: soft
+/// particles"): with the stiffness scaled by `s`, the yield stress scaled by `s^(4/5)` keeps
+/// the yield velocity `v_y ~ sigma_y^(5/2) / (E*^2 rho^(1/2))`, so the restitution of the
+/// elasto-plastic model at a given impact speed does not change. The source's polystyrene
+/// (E = 2.9 GPa, sigma_y = 45 MPa) against the case's E / 100 with sigma_y / 100^(4/5).
+#[test]
+fn plastic_restitution_is_kept_by_the_soft_scaling_of_the_yield_stress() {
+    let r = 3.5e-3; // a 7 mm polystyrene sphere
+    let stiff = Material::new(2.9e9, 0.33, 1050.0)
+        .with_friction(0.3)
+        .with_yield_stress(45e6);
+    let s = 0.01_f64;
+    let soft = Material::new(2.9e9 * s, 0.33, 1050.0)
+        .with_friction(0.3)
+        .with_yield_stress(45e6 * s.powf(0.8));
+    // time steps: 1/200 of each one's Hertz contact time at 1 m/s
+    for &v in &[1.0, 2.0, 5.0] {
+        let es = collide(ContactLaw::plastic(), stiff, r, v, 2e-8, 1e-7).restitution;
+        let ef = collide(ContactLaw::plastic(), soft, r, v, 2e-7, 1e-6).restitution;
+        eprintln!("v = {v} m/s: e stiff {es:.5}, soft {ef:.5}");
+        assert!(es < 0.97, "the impact must yield (e = {es})");
+        assert!(
+            (es - ef).abs() < 2e-3,
+            "v = {v}: e {es} (E) vs {ef} (E / 100)"
+        );
+        // without scaling the yield stress the soft spheres would stay (nearly) elastic
+        let unscaled = soft.with_yield_stress(45e6);
+        let eu = collide(ContactLaw::plastic(), unscaled, r, v, 2e-7, 1e-6).restitution;
+        assert!(eu > es + 0.05, "v = {v}: unscaled e {eu} vs {es}");
+    }
+}

@@ -265,12 +265,24 @@ fn binned_sample(centres: &[f64], counts: &[u64]) -> Vec<f64> {
         .collect()
 }
 
+/// One measured species' distribution (`compare.measured`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeasuredSpecies {
+    /// Index of the species in the case.
+    pub species: usize,
+    /// Mass fraction per bin (bin 1 first) [%].
+    pub fraction: Vec<f64>,
+    /// Its standard error per bin [%], from a `NAME_err` column (`None`: not given).
+    pub err: Option<Vec<f64>>,
+}
+
 /// Reads a measured distribution: CSV with a header `bin,NAME,...` (species names of the
-/// case), one row per bin (1-based, the source's numbering), mass fractions in %.
+/// case, each optionally followed anywhere by `NAME_err`, its standard error), one row per
+/// bin (1-based, the source's numbering), mass fractions in %.
 pub fn read_measured(
     case: &FiniteChuteCase,
     path: &Path,
-) -> Result<Vec<(usize, Vec<f64>)>, AnalysisError> {
+) -> Result<Vec<MeasuredSpecies>, AnalysisError> {
     let bad = |line: usize, reason: String| AnalysisError::Measured {
         path: path.to_path_buf(),
         line,
@@ -286,19 +298,45 @@ pub fn read_measured(
     if cols.first() != Some(&"bin") || cols.len() < 2 {
         return Err(bad(
             hl + 1,
-            "header must be `bin,SPECIES,...` (species names of the case)".into(),
+            "header must be `bin,SPECIES,...` (species names of the case, optionally `SPECIES_err`)"
+                .into(),
         ));
     }
+    // (species, is the error column) of every value column
     let mut which = Vec::new();
     for c in &cols[1..] {
+        let (name, is_err) = match c.strip_suffix("_err") {
+            Some(n) if case.species.iter().all(|s| s.name != *c) => (n, true),
+            _ => (*c, false),
+        };
         let s = case
             .species
             .iter()
-            .position(|s| &s.name == c)
-            .ok_or_else(|| bad(hl + 1, format!("column `{c}` is no species of the case")))?;
-        which.push(s);
+            .position(|s| s.name == name)
+            .ok_or_else(|| {
+                bad(
+                    hl + 1,
+                    format!("column `{c}` is no species of the case (nor `SPECIES_err`)"),
+                )
+            })?;
+        if which.contains(&(s, is_err)) {
+            return Err(bad(hl + 1, format!("column `{c}` is given twice")));
+        }
+        which.push((s, is_err));
     }
-    let mut fr = vec![vec![0.0; case.bins]; which.len()];
+    for &(s, is_err) in &which {
+        if is_err && !which.contains(&(s, false)) {
+            return Err(bad(
+                hl + 1,
+                format!(
+                    "`{}_err` without the column `{}` it is the error of",
+                    case.species[s].name, case.species[s].name
+                ),
+            ));
+        }
+    }
+    let mut vals = vec![vec![0.0; case.bins]; which.len()];
+    let mut seen = vec![false; case.bins];
     for (l, row) in lines {
         let v: Vec<&str> = row.split(',').map(str::trim).collect();
         if v.len() != cols.len() {
@@ -312,16 +350,39 @@ pub fn read_measured(
             .ok()
             .filter(|b| (1..=case.bins).contains(b))
             .ok_or_else(|| bad(l + 1, format!("bin `{}` (allowed: 1..{})", v[0], case.bins)))?;
+        if std::mem::replace(&mut seen[b - 1], true) {
+            return Err(bad(l + 1, format!("bin {b} is given twice")));
+        }
         for (k, x) in v[1..].iter().enumerate() {
+            let what = if which[k].1 {
+                "standard error"
+            } else {
+                "mass fraction"
+            };
             let f: f64 = x
                 .parse()
                 .ok()
                 .filter(|f: &f64| f.is_finite() && *f >= 0.0)
-                .ok_or_else(|| bad(l + 1, format!("mass fraction `{x}` (allowed: >= 0 %)")))?;
-            fr[k][b - 1] = f;
+                .ok_or_else(|| bad(l + 1, format!("{what} `{x}` (allowed: >= 0 %)")))?;
+            vals[k][b - 1] = f;
         }
     }
-    Ok(which.into_iter().zip(fr).collect())
+    let mut out = Vec::new();
+    for (k, &(s, is_err)) in which.iter().enumerate() {
+        if is_err {
+            continue;
+        }
+        let err = which
+            .iter()
+            .position(|&w| w == (s, true))
+            .map(|e| vals[e].clone());
+        out.push(MeasuredSpecies {
+            species: s,
+            fraction: vals[k].clone(),
+            err,
+        });
+    }
+    Ok(out)
 }
 
 /// The K-S comparisons: largest vs smallest species (landing x), replica 1 vs 2 per species,
@@ -329,7 +390,7 @@ pub fn read_measured(
 pub fn ks_tests(
     case: &FiniteChuteCase,
     recs: &[Recorder],
-    measured: Option<&[(usize, Vec<f64>)]>,
+    measured: Option<&[MeasuredSpecies]>,
 ) -> Vec<KsResult> {
     let mut out = Vec::new();
     let (big, small) = case.large_small();
@@ -368,7 +429,12 @@ pub fn ks_tests(
     }
     if let Some(meas) = measured {
         let centres = bin_centres(case);
-        for (s, fr) in meas {
+        for MeasuredSpecies {
+            species: s,
+            fraction: fr,
+            ..
+        } in meas
+        {
             let dem: Vec<u64> = (0..case.bins)
                 .map(|b| recs.iter().map(|r| r.counts[b][*s]).sum())
                 .collect();

@@ -7,13 +7,15 @@
 //!
 //! - [`case`]: the case file and its validation; [`build`]: the engine set-up;
 //! - [`record`]: the recorder of a realisation; [`analyse`]: deposit, profile, X_c, K-S,
-//!   eq. 4.9; [`sweep`]: the chute-length sweep and the DEM L_crit rule.
+//!   eq. 4.9; [`sweep`]: the chute-length sweep and the DEM L_crit rule; [`tune`]: one
+//!   number of the case (the yield stress) tuned to a measured deposit over a sweep.
 
 pub mod analyse;
 pub mod build;
 pub mod case;
 pub mod record;
 pub mod sweep;
+pub mod tune;
 
 pub use analyse::Summary;
 pub use case::{FINITE_CHUTE_TOML, FiniteChuteCase, parse_case};
@@ -196,6 +198,31 @@ impl framework::System for FiniteChute {
         dir: &Path,
         _progress: bool,
     ) -> Result<Option<String>, FiniteChuteError> {
+        // any other numeric key with a measured deposit: tune it to the measurement
+        if let Some(first) = points.first()
+            && first.key != "chute.length"
+        {
+            let Some(path) = &first.case.measured else {
+                return Ok(None);
+            };
+            let Some(pts) = points
+                .iter()
+                .map(|p| p.value.map(|v| (v, p.summary)))
+                .collect::<Option<Vec<_>>>()
+            else {
+                return Ok(None);
+            };
+            let measured = analyse::read_measured(first.case, path)?;
+            let names: Vec<String> = first.case.species.iter().map(|s| s.name.clone()).collect();
+            let Some(r) = tune::tune(first.key, &pts, &measured, &names) else {
+                return Ok(None);
+            };
+            let path = dir.join("tune.json");
+            let json = serde_json::to_string_pretty(&r).expect("a tuning result serialises");
+            crate::fsutil::write_atomic(&path, json.as_bytes())
+                .map_err(|source| analyse::AnalysisError::Write { path, source })?;
+            return Ok(Some(tune::tune_text(&r)));
+        }
         // the L_crit rule reads peak heights against the chute length
         let pts: Vec<(f64, &Summary)> = points
             .iter()
