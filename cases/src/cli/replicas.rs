@@ -92,6 +92,8 @@ pub(crate) struct Onsets {
     model_error: Option<String>,
     t_s: Option<f64>,
     t_s_ci95: Option<[f64; 2]>,
+    /// The same on the bins and times the fit compared (`chute::analyse::compared_onsets`).
+    compared: crate::chute::analyse::ComparedOnsets,
 }
 
 fn onsets(
@@ -137,6 +139,15 @@ fn onsets(
                 model_error: m.as_ref().err().map(|e| e.to_string()),
                 t_s: f.predictions.t_S.value,
                 t_s_ci95: f.predictions.t_S.ci95,
+                compared: d.profiles().map_or(
+                    crate::chute::analyse::ComparedOnsets {
+                        dem: None,
+                        model: None,
+                        bins: 0,
+                        times: 0,
+                    },
+                    |p| crate::chute::analyse::compared_onsets(&p, f, true, d.c_mean),
+                ),
             }
         })
         .collect())
@@ -178,7 +189,42 @@ fn onset_report(r: &ReplicaDiagnosis, on: &[Onsets]) -> String {
         };
         rows.push(vec![name.clone(), dem, model, ratio, ts]);
     }
-    format!("\nonset of segregation, like for like\n{}", table(&rows))
+    let mut cmp = vec![vec![
+        "replica".to_string(),
+        "DEM t_95 of IS [s]".into(),
+        "consensus model t_95 [s]".into(),
+        "model / DEM".into(),
+    ]];
+    let show = |o: &Option<crate::chute::onset::Onset>| {
+        o.as_ref().map_or("-".to_string(), |o| {
+            format!(
+                "{:.3} +- {:.3}{}",
+                o.t95,
+                o.t95_err,
+                if o.within_record {
+                    ""
+                } else {
+                    " (extrapolated)"
+                }
+            )
+        })
+    };
+    for (name, o) in r.datasets.iter().zip(on) {
+        let c = &o.compared;
+        let ratio = match (&c.model, &c.dem) {
+            (Some(m), Some(d)) if d.t95 > 0.0 => format!("{:.3}", m.t95 / d.t95),
+            _ => "-".into(),
+        };
+        cmp.push(vec![name.clone(), show(&c.dem), show(&c.model), ratio]);
+    }
+    let (bins, times) = on
+        .first()
+        .map_or((0, 0), |o| (o.compared.bins, o.compared.times));
+    format!(
+        "\nonset of segregation, like for like\nover every bin (the DEM's t_95 from every snapshot, the model's from the 1D solver, boundary layers included):\n{}\non the bins and times the fit compared ({bins} bins, {times} profile times, boundary layers left out; both from the profiles):\n{}",
+        table(&rows),
+        table(&cmp)
+    )
 }
 
 fn opt(x: Option<f64>) -> String {

@@ -110,6 +110,8 @@ pub struct Analysis {
     pub model_onset: Option<Onset>,
     /// The DEM's onsets.
     pub dem_onset: DemOnsets,
+    /// The DEM's and the final model's onsets on the bins and times the final fit compared.
+    pub compared_onset: Option<ComparedOnsets>,
     /// `k_D` implied by the data (fitted by `diffusion_scale`, if added).
     pub k_d: Option<Param>,
     /// The measurement model of the final fit (flow used, boundary bins, layering term).
@@ -241,6 +243,53 @@ fn index_of(c: &[f64], tracer_small: bool, tracer_mean: f64) -> f64 {
         c.iter().map(|v| 1.0 - v).collect()
     };
     dem::fields::measures::intensity_of_segregation(&tr, tracer_mean).unwrap_or(f64::NAN)
+}
+
+/// The onsets of the DEM and of a fitted model on the bins and times the fit compared.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ComparedOnsets {
+    /// The DEM's `t_95` of IS from the dataset's profiles (window means).
+    pub dem: Option<Onset>,
+    /// The model's, from its fitted values at the same bins and times.
+    pub model: Option<Onset>,
+    /// Bins compared.
+    pub bins: usize,
+    /// Profile times (the initial one included).
+    pub times: usize,
+}
+
+/// Onsets like for like on what the fit compared: IS about the dataset's mean tracer
+/// fraction over the fit's observed bins (boundary layers left out), at the profile times
+/// (the initial profile, where model and data coincide, first), for the DEM's profiles and
+/// for the fitted model's values (with its measurement terms). Where boundary layers are left
+/// out of the fit, the model says nothing about them, so an onset over every bin compares it
+/// partly with what it was not fitted to; this is the comparison on equal terms.
+pub fn compared_onsets(
+    profiles: &fitting::Profiles,
+    fit: &fitting::Fit,
+    tracer_small: bool,
+    tracer_mean: f64,
+) -> ComparedOnsets {
+    let bins = &fit.observed_bins;
+    let pick = |c: &[f64]| -> Vec<f64> { bins.iter().map(|&k| c[k]).collect() };
+    let mut t = vec![profiles.times[0]];
+    let c0 = index_of(&pick(&profiles.c[0]), tracer_small, tracer_mean);
+    let (mut dem, mut model) = (vec![c0], vec![c0]);
+    for (i, row) in fit.model.iter().enumerate() {
+        t.push(profiles.times[i + 1]);
+        dem.push(index_of(
+            &pick(&profiles.c[i + 1]),
+            tracer_small,
+            tracer_mean,
+        ));
+        model.push(index_of(row, tracer_small, tracer_mean));
+    }
+    ComparedOnsets {
+        dem: onset_time(&t, &dem).ok(),
+        model: onset_time(&t, &model).ok(),
+        bins: bins.len(),
+        times: t.len(),
+    }
 }
 
 /// Onset of the model's IS(t) from the 1D solver, on the dataset's bins and initial profile.
@@ -451,6 +500,10 @@ pub fn analyse(
         seed_model_onset,
         model_onset: final_onset,
         dem_onset: dem_on,
+        compared_onset: dataset
+            .profiles()
+            .ok()
+            .map(|p| compared_onsets(&p, final_fit, binning.tracer_small, binning.tracer_mean)),
         k_d,
         measurement: final_fit.measurement,
         bins_compared: (final_fit.observed_bins.len(), binning.bins),
@@ -678,6 +731,19 @@ pub fn summary_text(a: &Analysis) -> String {
         s.push_str(&format!(
             "  like for like (t_95 of IS on both sides): DEM / final model = {r:.2}\n"
         ));
+    }
+    if let Some(c) = &a.compared_onset {
+        s.push_str(&format!(
+            "  on the {} compared bins and {} profile times (boundary layers left out, both from the profiles): DEM {}, final model {}",
+            c.bins,
+            c.times,
+            onset(&c.dem),
+            onset(&c.model)
+        ));
+        if let (Some(m), Some(d)) = (&c.model, &c.dem) {
+            s.push_str(&format!(", model / DEM = {:.2}", m.t95 / d.t95));
+        }
+        s.push('\n');
     }
     if let Some(r) = a.closed_form_over_dem {
         s.push_str(&format!(
