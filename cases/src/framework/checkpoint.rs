@@ -57,6 +57,46 @@ pub struct Saved<R> {
 
 use dem::checkpoint::fnv1a;
 
+/// Serde helpers that keep `NaN` (a value not known yet) through a recorder's JSON as `null`
+/// (`#[serde(with = "crate::framework::checkpoint::nan_null")]`): `serde_json` writes every
+/// non-finite float as `null` and cannot read `null` back as a float, so a recorder holding
+/// a `NaN` would write a checkpoint it cannot resume from. Infinities read back as `NaN`.
+pub mod nan_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// `NaN` and infinities as `null`.
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    /// `null` as `NaN`.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
+/// [`nan_null`] for every element of a `Vec<f64>`.
+pub mod nan_null_vec {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Each non-finite element as `null`.
+    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(v.iter().map(|x| x.is_finite().then_some(*x)))
+    }
+
+    /// Each `null` as `NaN`.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Ok(Vec::<Option<f64>>::deserialize(d)?
+            .into_iter()
+            .map(|x| x.unwrap_or(f64::NAN))
+            .collect())
+    }
+}
+
 /// Floats as their bit patterns (`encode`) and back.
 pub fn exact_floats(v: &mut serde_json::Value, encode: bool) {
     use serde_json::Value;

@@ -8,22 +8,7 @@ use super::case::ChuteCase;
 use dem::fields::{self, Profile, Snapshot};
 use serde::{Deserialize, Serialize};
 
-/// Serde helpers that keep `NaN` (not yet known) through JSON as `null`.
-mod nan_null {
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-        if v.is_finite() {
-            s.serialize_f64(*v)
-        } else {
-            s.serialize_none()
-        }
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
-    }
-}
+use crate::framework::checkpoint::nan_null;
 
 /// One dataset row as recorded (the `fitting::Row` fields; `NaN` where not known yet).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -207,6 +207,33 @@ impl framework::System for Drum {
 mod tests {
     use super::*;
 
+    /// A recorder holding `NaN` (particles not yet in a layer, IS before the table) survives
+    /// the checkpoint: a finished drum run could not be resumed (`--resume` to redo its
+    /// analysis) while `serde_json` wrote its `NaN` as `null` and refused to read it back.
+    #[test]
+    fn a_recorder_with_nan_survives_the_checkpoint() {
+        let mut r = <Drum as framework::System>::layout_sample();
+        r.last_entry = vec![f64::NAN, 0.25];
+        r.series[0].in_layer = f64::NAN;
+        r.series[0].lacey = f64::NAN;
+        let saved = framework::checkpoint::Saved {
+            system: <Drum as framework::System>::NAME.into(),
+            case_json: String::new(),
+            finished: vec![r.clone()],
+            current: None,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("checkpoint.bin");
+        framework::checkpoint::write::<Drum>(&path, &saved, None).unwrap();
+        let (back, engine) = framework::checkpoint::read::<Drum>(&path).unwrap();
+        assert!(engine.is_none());
+        let b = &back.finished[0];
+        assert!(b.last_entry[0].is_nan() && b.last_entry[1] == 0.25);
+        assert!(b.series[0].in_layer.is_nan() && b.series[0].lacey.is_nan());
+        assert_eq!(b.series[0].is, r.series[0].is);
+        assert_eq!(b.passes, r.passes);
+    }
+
     #[test]
     fn checkpoint_layout_has_its_version() {
         assert_eq!(

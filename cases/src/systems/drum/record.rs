@@ -22,6 +22,7 @@
 //! snapshot is not checkpointed): at most one entry per particle is missed.
 
 use super::case::DrumCase;
+use crate::framework::checkpoint::{nan_null, nan_null_vec};
 use dem::fields::layer_pass::{VorticityTable, count_layer_passes};
 use dem::fields::measures::{MixingReference, intensity_of_segregation, lacey};
 use dem::fields::{Axis, Field2d, Field2dSpec, Kernel, Snapshot, field2d};
@@ -34,14 +35,18 @@ pub struct MixSample {
     /// Time (s).
     pub t: f64,
     /// Intensity of segregation, eq. 2.18.
+    #[serde(with = "nan_null")]
     pub is: f64,
     /// Lacey index, eq. 2.19 (NaN for one species).
+    #[serde(with = "nan_null")]
     pub lacey: f64,
     /// Relative standard deviation, eq. 2.21.
+    #[serde(with = "nan_null")]
     pub rsd: f64,
     /// Cells counted.
     pub cells: usize,
     /// Particles in the layer (fraction of all), once the table is built; else NaN.
+    #[serde(with = "nan_null")]
     pub in_layer: f64,
 }
 
@@ -74,6 +79,7 @@ pub struct DrumRecorder {
     /// Time spanned by the counted pairs of samples (s).
     pub counted_time: f64,
     /// Time of each particle's last entry into a layer (s; NaN before the first).
+    #[serde(with = "nan_null_vec")]
     pub last_entry: Vec<f64>,
     /// Histogram of the intervals between consecutive entries of a particle, in rotations,
     /// bins of `analysis.bin_width` from 0 (the last bin holds everything beyond).
