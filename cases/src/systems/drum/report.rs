@@ -100,52 +100,80 @@ pub fn summary_text(s: &DrumSummary) -> String {
     t
 }
 
-/// One row per sweep point: label, asymptotic IS, the peak height of the entry-interval
-/// distribution, f_e/f_crit; sorted by the asymptotic IS; with the Spearman rank
-/// correlation between peak height and asymptotic IS (Fig. 19 of the source: a higher
-/// peak, a higher IS).
+/// One row per sweep point: label, asymptotic IS, the peak height and full width at half
+/// maximum of the per-particle layer-pass distribution (rotations per pass, the source's
+/// Fig. 17), the peak height of the entry-interval distribution, f_e/f_crit; sorted by the
+/// asymptotic IS; with the Spearman rank correlations of each of the three shape measures
+/// with the asymptotic IS (Fig. 19 of the source: a higher, narrower peak, a higher IS).
+/// Returns the text and the correlation of the layer-pass peak height.
 pub fn sweep_table(points: &[(String, &DrumSummary)]) -> (String, Option<f64>) {
-    let mut rows: Vec<(String, f64, f64, f64, f64, Option<f64>)> = points
+    struct Row {
+        label: String,
+        is: (f64, f64),
+        peak: (f64, f64),
+        fwhm: f64,
+        interval: (f64, f64),
+        fe: Option<f64>,
+    }
+    let mut rows: Vec<Row> = points
         .iter()
         .map(|(l, s)| {
-            (
-                l.clone(),
-                s.is_asymptotic.0,
-                s.is_asymptotic.1,
-                s.interval_peak_height.0,
-                s.interval_peak_height.1,
-                s.f_e_over_f_crit_measured,
-            )
+            let widths: Vec<f64> = s
+                .replicas
+                .iter()
+                .filter_map(|r| r.passes.map(|p| p.fwhm))
+                .collect();
+            Row {
+                label: l.clone(),
+                is: s.is_asymptotic,
+                peak: s.peak_height,
+                fwhm: if widths.is_empty() {
+                    f64::NAN
+                } else {
+                    widths.iter().sum::<f64>() / widths.len() as f64
+                },
+                interval: s.interval_peak_height,
+                fe: s.f_e_over_f_crit_measured,
+            }
         })
         .collect();
-    rows.sort_by(|a, b| a.1.total_cmp(&b.1));
+    rows.sort_by(|a, b| a.is.0.total_cmp(&b.is.0));
     let mut t = String::from(
-        "point                          IS_asymptotic        interval_peak_height f_e/f_crit\n",
+        "point                          IS_asymptotic        pass_peak_height     pass_fwhm  interval_peak_height f_e/f_crit\n",
     );
     for r in &rows {
         let _ = writeln!(
             t,
-            "{:<30} {:.4} +- {:.4}     {:.4} +- {:.4}     {}",
-            r.0,
-            r.1,
-            r.2,
-            r.3,
-            r.4,
-            r.5.map_or("-".into(), |x| format!("{x:.3}"))
+            "{:<30} {:.4} +- {:.4}     {:.4} +- {:.4}     {:.4}     {:.4} +- {:.4}     {}",
+            r.label,
+            r.is.0,
+            r.is.1,
+            r.peak.0,
+            r.peak.1,
+            r.fwhm,
+            r.interval.0,
+            r.interval.1,
+            r.fe.map_or("-".into(), |x| format!("{x:.3}"))
         );
     }
-    let good: Vec<(f64, f64)> = rows
-        .iter()
-        .filter(|r| r.1.is_finite() && r.3.is_finite())
-        .map(|r| (r.3, r.1))
-        .collect();
-    let rho = spearman(&good);
-    if let Some(r) = rho {
-        let _ = writeln!(
-            t,
-            "Spearman rank correlation of peak height and asymptotic IS: {r:.3} ({} points)",
-            good.len()
-        );
-    }
+    let rank = |f: &dyn Fn(&Row) -> f64| -> (Option<f64>, usize) {
+        let good: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.is.0.is_finite() && f(r).is_finite())
+            .map(|r| (f(r), r.is.0))
+            .collect();
+        (spearman(&good), good.len())
+    };
+    let (rho, n) = rank(&|r| r.peak.0);
+    let (rho_w, n_w) = rank(&|r| r.fwhm);
+    let (rho_i, n_i) = rank(&|r| r.interval.0);
+    let show = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.3}"));
+    let _ = writeln!(
+        t,
+        "Spearman rank correlation with the asymptotic IS: layer-pass peak height {} ({n} points), its FWHM {} ({n_w}), entry-interval peak height {} ({n_i})",
+        show(rho),
+        show(rho_w),
+        show(rho_i)
+    );
     (t, rho)
 }
