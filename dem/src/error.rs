@@ -143,6 +143,13 @@ pub enum DemError {
         /// What is wrong and what is allowed.
         reason: String,
     },
+    /// The domain decomposition over ranks cannot be set up, or another rank failed (see
+    /// `crate::parallel`).
+    #[error("domain decomposition: {reason}")]
+    Decomposition {
+        /// What is wrong, with the allowed range.
+        reason: String,
+    },
     /// An observer reported a failure and stopped the run.
     #[error("observer failed at step {step}")]
     Observer {

@@ -45,6 +45,7 @@ pub mod io;
 pub mod material;
 pub mod mesh;
 pub mod observe;
+pub mod parallel;
 pub mod particles;
 pub mod setup;
 pub mod system;

@@ -248,6 +248,8 @@ impl System {
             n_free,
             // not part of the state: results do not depend on it
             grain: crate::system::DEFAULT_PARALLEL_GRAIN,
+            stop_after_drift: false,
+            work_mask: Vec::new(),
         })
     }
 }

@@ -426,6 +426,8 @@ impl<N: NormalForce, R: RollingResistance> SystemBuilder<N, R> {
             block_work: Vec::new(),
             n_free: 0,
             grain: self.parallel_grain,
+            stop_after_drift: false,
+            work_mask: Vec::new(),
         };
         sys.n_free = sys.p.free_count();
         sys.rebuild();

@@ -78,6 +78,17 @@ pub(super) struct Fixed<'a, N, R> {
     pub plastic: bool,
     /// The triangle-mesh walls.
     pub meshes: &'a [MeshWall],
+    /// Per particle: whether its wall work counts (empty: all; a rank of a decomposed run
+    /// counts only the spheres it owns, not its ghosts).
+    pub counts_work: &'a [bool],
+}
+
+impl<N, R> Fixed<'_, N, R> {
+    /// Whether the wall work on particle `i` counts here.
+    #[inline(always)]
+    fn counts_work(&self, i: usize) -> bool {
+        self.counts_work.is_empty() || self.counts_work[i]
+    }
 }
 
 /// Read-only data of one force pass: the segment's fixed data, the positions and the plane
@@ -365,7 +376,9 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
                 rg.force[li] += cf.force;
                 rg.torque[li] += cf.torque_i;
                 // power delivered by a moving plane
-                rg.work[i / BLOCK - s / BLOCK] += cf.force.dot(&pv);
+                if ctx.counts_work(i) {
+                    rg.work[i / BLOCK - s / BLOCK] += cf.force.dot(&pv);
+                }
             }
             if !ctx.meshes.is_empty() {
                 mesh_pass(ctx, rg, i, &mut ms, &mut rep);
@@ -391,7 +404,9 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
             }
         } else {
             // power delivered by a moving wall particle: minus (force on it) . (its velocity)
-            rg.work[i / BLOCK - s / BLOCK] -= rg.force[li].dot(&rg.vel[li]);
+            if ctx.counts_work(i) {
+                rg.work[i / BLOCK - s / BLOCK] -= rg.force[li].dot(&rg.vel[li]);
+            }
         }
     }
     rep
@@ -463,7 +478,9 @@ fn mesh_pass<N: NormalForce, R: RollingResistance>(
         rg.force[li] += cf.force;
         rg.torque[li] += cf.torque_i;
         // power delivered by the moving mesh at the contact point
-        rg.work[i / BLOCK - rg.start / BLOCK] += cf.force.dot(&v_wall);
+        if ctx.counts_work(i) {
+            rg.work[i / BLOCK - rg.start / BLOCK] += cf.force.dot(&v_wall);
+        }
     }
     let slot = &mut rg.mesh_contacts[li];
     slot.clear();

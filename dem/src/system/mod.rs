@@ -11,6 +11,10 @@
 //! | `forces.rs` | the force passes: the pair context, the contact kernel, planes, mesh walls, gravity, kick |
 //! | `energy.rs` | energy bookkeeping and snapshots |
 //!
+//! The domain decomposition over ranks ([`crate::parallel`]) drives a rank's local system
+//! step by step through `System::drift_only` and the force pass, with the rebuild decided
+//! across ranks.
+//!
 //! The velocity-Verlet arithmetic itself is in [`crate::integrate`], the contact laws in
 //! [`crate::contact`], the thread-team primitives (barrier, shared arrays) in `crate::team`.
 //!
@@ -100,6 +104,12 @@ pub struct System<N = NormalModel, R = RollingModel> {
     pub(crate) n_free: usize,
     /// Least work per thread of a step (see [`System::set_parallel_grain`]).
     pub(crate) grain: usize,
+    /// Stop a segment after its drift, before the forces (the decomposed run of
+    /// `crate::parallel` decides on the list rebuild across ranks; see `System::drift_only`).
+    pub(crate) stop_after_drift: bool,
+    /// Per particle: whether its wall work counts in `wall_work` (empty: all; the ghosts of
+    /// a decomposed run's rank do not count).
+    pub(crate) work_mask: Vec<bool>,
 }
 
 impl<N: NormalForce, R: RollingResistance> System<N, R> {

@@ -73,6 +73,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
                 overlap_limit: self.params.overlap_limit,
                 plastic,
                 meshes: &self.meshes,
+                counts_work: &self.work_mask,
             },
             refp: &p.reference_position,
             image: &p.image,
@@ -82,6 +83,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             sbox: self.sbox,
             half_skin: 0.5 * self.params.skin,
             kick,
+            stop_after_drift: self.stop_after_drift,
             barrier: Barrier::new(nt),
             slots: (0..nt).map(|_| Mutex::new(Slot::default())).collect(),
         };
@@ -102,6 +104,21 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
         self.step = step;
         self.wall_work = wall_work;
         (done, end)
+    }
+
+    /// One drift (first half kick and drift of every particle, walls to their prescribed
+    /// state), stopping before the forces: the decomposed run (`crate::parallel`) decides on
+    /// the list rebuild from the displacements of all ranks, then calls
+    /// [`System::compute_forces`] with the kick. The two together are one step of
+    /// [`System::step`] whatever the rebuild decision.
+    pub(crate) fn drift_only(&mut self) -> Result<()> {
+        self.stop_after_drift = true;
+        let (_, end) = self.segment(1, false, true);
+        self.stop_after_drift = false;
+        match end {
+            SegmentEnd::Drift { particle, axis } => Err(self.drift_error(particle as usize, axis)),
+            _ => Ok(()),
+        }
     }
 
     /// Computes forces and torques at the current positions; with `kick`, applies the second
@@ -192,6 +209,8 @@ struct Team<'a, N, R> {
     sbox: SimBox,
     half_skin: f64,
     kick: bool,
+    /// Return after the drift as if a rebuild were due (see [`System::drift_only`]).
+    stop_after_drift: bool,
     barrier: Barrier,
     slots: Vec<Mutex<Slot>>,
 }
@@ -261,7 +280,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                         (time, step, wall_work),
                     );
                 }
-                if gmd2 > self.half_skin * self.half_skin {
+                if gmd2 > self.half_skin * self.half_skin || self.stop_after_drift {
                     return (done, SegmentEnd::Rebuild, (time, step, wall_work));
                 }
             }
