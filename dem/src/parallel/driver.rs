@@ -375,8 +375,8 @@ impl<C: Comm, N: NormalForce + Clone, R: RollingResistance + Clone> Decomposed<C
             let (y, img) = sbox.wrap(p.position[k]);
             if img != [0, 0, 0] {
                 p.position[k] = y;
-                for ax in 0..3 {
-                    p.image[k][ax] += img[ax];
+                for (c, d) in p.image[k].iter_mut().zip(img) {
+                    *c += d;
                 }
             }
         }

@@ -67,6 +67,23 @@ pub trait Comm {
     }
 }
 
+/// A borrowed communicator (e.g. one [`MpiComm`](crate::parallel::MpiComm) for several runs
+/// in one process).
+impl<T: Comm + ?Sized> Comm for &T {
+    fn rank(&self) -> usize {
+        (**self).rank()
+    }
+    fn size(&self) -> usize {
+        (**self).size()
+    }
+    fn exchange(&self, send: Vec<Vec<u64>>) -> Vec<Vec<u64>> {
+        (**self).exchange(send)
+    }
+    fn max_u64s(&self, v: &[u64]) -> Vec<u64> {
+        (**self).max_u64s(v)
+    }
+}
+
 /// One rank alone (no messages): a decomposed run on it is the serial run.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SelfComm;
