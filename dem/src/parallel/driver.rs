@@ -225,15 +225,13 @@ impl<C: Comm, N: NormalForce + Clone, R: RollingResistance + Clone> Decomposed<C
             self.sys.compute_forces(true)
         };
         let t4 = Instant::now();
-        let g = self.comm.max_u64s(&[local.is_err() as u64]);
+        // the guard of the force pass travels with the ghost update (one word to every rank)
+        let any = self.update_ghosts(local.is_err());
         let t5 = Instant::now();
-        self.collective(local, g[0])?;
-        self.update_ghosts();
-        let t6 = Instant::now();
+        self.collective(local, any as u64)?;
         self.timings.rebuild += t3 - t2;
         self.timings.compute += t4 - t3;
-        self.timings.reduce += t5 - t4;
-        self.timings.halo += t6 - t5;
+        self.timings.halo += t5 - t4;
         self.timings.steps += 1;
         Ok(())
     }
@@ -309,13 +307,16 @@ impl<C: Comm, N: NormalForce + Clone, R: RollingResistance + Clone> Decomposed<C
     }
 
     /// Owners send their ghosts' copies velocity, angular velocity, force and torque (the
-    /// positions need not travel: the next drift of a ghost is then its owner's).
-    fn update_ghosts(&mut self) {
+    /// positions need not travel: the next drift of a ghost is then its owner's), each
+    /// message led by `failed` (this rank's force pass tripped a guard). Returns whether
+    /// any rank failed (then the ghosts are left as they are).
+    fn update_ghosts(&mut self, failed: bool) -> bool {
         let size = self.comm.size();
         let p = &self.sys.p;
         let mut send = Vec::with_capacity(size);
         for list in &self.send {
-            let mut e = Enc(Vec::with_capacity(12 * list.len()));
+            let mut e = Enc(Vec::with_capacity(12 * list.len() + 1));
+            e.u(failed as u64);
             for &k in list {
                 let k = k as usize;
                 for v in [
@@ -330,10 +331,14 @@ impl<C: Comm, N: NormalForce + Clone, R: RollingResistance + Clone> Decomposed<C
             self.timings.halo_words += e.0.len() as u64;
             send.push(e.0);
         }
-        let got = self.comm.exchange(send);
+        let lens: Vec<usize> = self.recv.iter().map(|r| 12 * r.len() + 1).collect();
+        let got = self.comm.exchange_known(send, &lens);
+        if got.iter().any(|w| w[0] != 0) {
+            return true;
+        }
         let p = &mut self.sys.p;
         for (s, words) in got.iter().enumerate() {
-            let mut d = Dec::new(words);
+            let mut d = Dec::new(&words[1..]);
             for &k in &self.recv[s] {
                 let k = k as usize;
                 p.velocity[k] = d.v3();
@@ -342,6 +347,7 @@ impl<C: Comm, N: NormalForce + Clone, R: RollingResistance + Clone> Decomposed<C
                 p.torque[k] = d.v3();
             }
         }
+        false
     }
 
     /// The per-rank send and receive lists of the ghost updates, from the positions of the

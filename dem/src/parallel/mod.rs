@@ -48,6 +48,15 @@ pub trait Comm {
     /// Element-wise maximum of `v` over the ranks (every rank passes the same length).
     fn max_u64s(&self, v: &[u64]) -> Vec<u64>;
 
+    /// [`Comm::exchange`] when this rank knows how many words each rank sends it
+    /// (`recv_len[r]`): the per-step ghost update, whose lengths are fixed between list
+    /// builds, so the transport can skip the exchange of the lengths.
+    fn exchange_known(&self, send: Vec<Vec<u64>>, recv_len: &[usize]) -> Vec<Vec<u64>> {
+        let got = self.exchange(send);
+        debug_assert!(got.iter().map(Vec::len).eq(recv_len.iter().copied()));
+        got
+    }
+
     /// `data` of every rank, at rank 0 (`None` elsewhere).
     fn gather(&self, data: Vec<u64>) -> Option<Vec<Vec<u64>>> {
         let mut send = vec![Vec::new(); self.size()];
@@ -81,6 +90,9 @@ impl<T: Comm + ?Sized> Comm for &T {
     }
     fn max_u64s(&self, v: &[u64]) -> Vec<u64> {
         (**self).max_u64s(v)
+    }
+    fn exchange_known(&self, send: Vec<Vec<u64>>, recv_len: &[usize]) -> Vec<Vec<u64>> {
+        (**self).exchange_known(send, recv_len)
     }
 }
 

@@ -60,6 +60,33 @@ impl Comm for MpiComm {
         let counts: Vec<i32> = send.iter().map(|b| count(b.len())).collect();
         let mut rcounts = vec![0i32; n];
         self.world.all_to_all_into(&counts[..], &mut rcounts[..]);
+        self.all_to_all(send, counts, rcounts)
+    }
+
+    fn exchange_known(&self, send: Vec<Vec<u64>>, recv_len: &[usize]) -> Vec<Vec<u64>> {
+        assert_eq!(send.len(), self.size(), "one buffer per rank");
+        let counts: Vec<i32> = send.iter().map(|b| count(b.len())).collect();
+        let rcounts: Vec<i32> = recv_len.iter().map(|&l| count(l)).collect();
+        self.all_to_all(send, counts, rcounts)
+    }
+
+    fn max_u64s(&self, v: &[u64]) -> Vec<u64> {
+        let mut out = vec![0u64; v.len()];
+        self.world
+            .all_reduce_into(v, &mut out[..], SystemOperation::max());
+        out
+    }
+}
+
+impl MpiComm {
+    /// The all-to-all of `send` with the lengths known on both sides.
+    fn all_to_all(
+        &self,
+        send: Vec<Vec<u64>>,
+        counts: Vec<i32>,
+        rcounts: Vec<i32>,
+    ) -> Vec<Vec<u64>> {
+        let n = self.size();
         let displs = offsets(&counts);
         let rdispls = offsets(&rcounts);
         let flat: Vec<u64> = send.concat();
@@ -76,13 +103,6 @@ impl Comm for MpiComm {
                 recv[a..a + rcounts[r] as usize].to_vec()
             })
             .collect()
-    }
-
-    fn max_u64s(&self, v: &[u64]) -> Vec<u64> {
-        let mut out = vec![0u64; v.len()];
-        self.world
-            .all_reduce_into(v, &mut out[..], SystemOperation::max());
-        out
     }
 }
 
