@@ -267,6 +267,47 @@ fn global_checkpoints_restart_on_another_rank_count() {
     }
 }
 
+/// A system built with spatial reordering (the builder's default) sums forces in cell order;
+/// split over ranks it runs in id order: bitwise the same on every rank count, within
+/// rounding of the serial run (the size of the difference is printed for
+/// docs/performance.md).
+#[test]
+fn reordered_systems_agree_across_rank_counts() {
+    let data = chute_data(1, 1).unwrap();
+    let mut b = chute_builder(&data, &ChuteSetup::default()).unwrap();
+    b.reorder_interval(2);
+    let global = b.build().unwrap();
+    let steps = 300;
+    let mut serial = global.clone();
+    serial.run(steps, &mut []).unwrap();
+    let (one, _) = run_split(&global, 1, None, 1, steps);
+    let (two, _) = run_split(&global, 2, None, 1, steps);
+    let (three, _) = run_split(&global, 3, None, 2, steps);
+    assert!(
+        two.checkpoint_bytes() == one.checkpoint_bytes(),
+        "1 vs 2 ranks"
+    );
+    assert!(
+        three.checkpoint_bytes() == one.checkpoint_bytes(),
+        "1 vs 3 ranks"
+    );
+    let mut dx = 0.0f64;
+    let mut dv = 0.0f64;
+    let (p, q) = (serial.particles(), one.particles());
+    for id in 0..p.len() as u64 {
+        let (a, b) = (serial.index_of(id), one.index_of(id));
+        dx = dx.max((p.position[a] - q.position[b]).norm());
+        dv = dv.max((p.velocity[a] - q.velocity[b]).norm());
+    }
+    eprintln!(
+        "reordered serial vs decomposed after {steps} steps: max |dx| = {dx:e} m, max |dv| = {dv:e} m/s"
+    );
+    // the difference starts at rounding (1e-16 relative) and grows with the chaotic flow;
+    // after 300 steps it was 2e-15 m and 3.5e-11 m/s
+    assert!(dx > 0.0, "the summation orders differ, so must the bits");
+    assert!(dx < 1e-11 && dv < 1e-7, "dx {dx:e} m, dv {dv:e} m/s");
+}
+
 #[test]
 fn bad_decompositions_get_clear_errors() {
     let global = chute();
@@ -288,15 +329,6 @@ fn bad_decompositions_get_clear_errors() {
     // 13 x 6 = 78 fit; 97 is prime and larger than 13
     let e = err(97, None);
     assert!(e.contains("97 ranks cannot split the box"), "{e}");
-    // spatial reordering on: the force order would not be the id order
-    let data = chute_data(1, 1).unwrap();
-    let mut b = chute_builder(&data, &ChuteSetup::default()).unwrap();
-    b.reorder_interval(5);
-    let c = ThreadComm::world(1).into_iter().next().unwrap();
-    let e = Decomposed::new(b.build().unwrap(), c, None)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("reorder_interval = 0"), "{e}");
     // a checkpoint split over more ranks than fit
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("c.ckp");

@@ -66,18 +66,13 @@ impl<C: Comm, N: NormalForce + Clone, R: RollingResistance + Clone> Decomposed<C
     /// checkpoint) over the ranks of `comm`, on the processor grid `dims` or on one chosen
     /// like LAMMPS `processors * * 1` ([`ProcGrid::choose`]).
     ///
-    /// The serial engine sums the forces of a sphere in its internal order; the decomposed
-    /// run sums them in global-id order, so `global` must be in id order: built with
-    /// [`crate::SystemBuilder::reorder_interval`]`(0)` (spatial reordering off). The result
-    /// is then bitwise that of `global.run`.
-    pub fn new(global: System<N, R>, comm: C, dims: Option<[usize; 3]>) -> Result<Self> {
-        if global.p.id.windows(2).any(|w| w[0] >= w[1]) || global.params.reorder_interval != 0 {
-            return Err(decomposition(
-                "the system must be in id order: build it with reorder_interval = 0 (spatial \
-                 reordering off)"
-                    .into(),
-            ));
-        }
+    /// The serial engine sums the forces of a sphere in its internal order, the decomposed
+    /// run in global-id order (it never reorders spheres spatially): for a `global` in id
+    /// order, built with [`crate::SystemBuilder::reorder_interval`]`(0)`, the result is
+    /// bitwise that of `global.run`; otherwise the histories are turned to the id order and
+    /// the run agrees with the serial one to rounding (and bitwise across rank counts).
+    pub fn new(mut global: System<N, R>, comm: C, dims: Option<[usize; 3]>) -> Result<Self> {
+        global.params.reorder_interval = 0;
         let size = comm.size();
         let r_max = global.p.radius.iter().cloned().fold(0.0, f64::max);
         let halo = 2.0 * r_max + global.params.skin;
@@ -104,8 +99,16 @@ impl<C: Comm, N: NormalForce + Clone, R: RollingResistance + Clone> Decomposed<C
         let mut pairs = PairMap::new();
         for q in 0..global.list.len() {
             if let Some((s, m)) = history(&global.list, q, plastic) {
-                let (i, j) = (global.list.i[q] as usize, global.list.j[q] as usize);
-                pairs.insert((global.p.id[i], global.p.id[j]), (s, m));
+                let (a, b) = (
+                    global.p.id[global.list.i[q] as usize],
+                    global.p.id[global.list.j[q] as usize],
+                );
+                // the spring is the force on the pair's first sphere: on the other, reversed
+                if a < b {
+                    pairs.insert((a, b), (s, m));
+                } else {
+                    pairs.insert((b, a), (-s, m));
+                }
             }
         }
         let id_table_len = global.index_of_id.len();
