@@ -4,7 +4,7 @@
 //! histories, and global checkpoints restart on another rank count. The same over MPI:
 //! `examples/mpi_chute.rs` (feature `mpi`, run by `.ci/run`).
 
-use dem::parallel::{Comm, Decomposed, SelfComm, ThreadComm};
+use dem::parallel::{Comm, Decomposed, SelfComm, ThreadComm, follow, lead_advance, stop_followers};
 use dem::setup::chute::{ChuteSetup, chute_builder, chute_data};
 use dem::{ContactLaw, DemError, Material, Motion, Plane, SimBox, Sphere, System, SystemBuilder};
 
@@ -306,6 +306,33 @@ fn reordered_systems_agree_across_rank_counts() {
     // after 300 steps it was 2e-15 m and 3.5e-11 m/s
     assert!(dx > 0.0, "the summation orders differ, so must the bits");
     assert!(dx < 1e-11 && dv < 1e-7, "dx {dx:e} m, dv {dv:e} m/s");
+}
+
+/// The case framework's mode: rank 0 holds the global system and samples it, the advances
+/// between samples run on all ranks.
+#[test]
+fn rank_zero_leads_the_others_follow() {
+    let global = chute();
+    let mut serial = global.clone();
+    serial.run(300, &mut []).unwrap();
+    let comms = ThreadComm::world(3);
+    let lead = std::thread::scope(|s| {
+        let mut it = comms.into_iter();
+        let c0 = it.next().unwrap();
+        for c in it {
+            s.spawn(move || follow(&c, None));
+        }
+        let mut sys = global.clone();
+        let mut seen = Vec::new();
+        for _ in 0..3 {
+            lead_advance(&mut sys, 100, &c0, None).unwrap();
+            seen.push(sys.step_count());
+        }
+        stop_followers(&c0);
+        (sys, seen)
+    });
+    assert_eq!(lead.1, [100, 200, 300]);
+    assert!(lead.0.checkpoint_bytes() == serial.checkpoint_bytes());
 }
 
 #[test]

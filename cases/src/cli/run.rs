@@ -182,8 +182,24 @@ fn run_system<S: System>(
     Ok(())
 }
 
-/// Runs `segflow run`.
+/// Runs `segflow run`. Under `mpirun -np N` (built with the feature `mpi`), rank 0 runs the
+/// case and writes every output; the DEM engine's steps between two samples run decomposed
+/// over all ranks, the other ranks only follow (docs/architecture.md, "MPI").
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
+    #[cfg(feature = "mpi")]
+    if let Some(rank) = dem::parallel::init_world()? {
+        if rank > 0 {
+            dem::parallel::with_world(|w| dem::parallel::follow(w, None));
+            return Ok(());
+        }
+        let r = run_here(args);
+        dem::parallel::with_world(dem::parallel::stop_followers);
+        return r;
+    }
+    run_here(args)
+}
+
+fn run_here(args: RunArgs) -> anyhow::Result<()> {
     let (text, origin) = read_case(&args.case)?;
     execute(
         &text,

@@ -152,6 +152,26 @@ fn engine_err<E: Engine>(realisation: usize, sys: &E, source: E::Error) -> RunEr
     }
 }
 
+/// Advances realisation `k` by `steps`: over the MPI ranks of a `segflow run` under `mpirun`
+/// for the DEM engine (feature `mpi`; rank 0 runs this loop, the other ranks follow, see
+/// `cli::run`), here otherwise.
+fn advance<E: Engine>(sys: &mut E, steps: u64, k: usize) -> Result<(), RunError> {
+    #[cfg(feature = "mpi")]
+    if let Some(d) = (sys as &mut dyn std::any::Any).downcast_mut::<dem::System>()
+        && let Some(r) =
+            dem::parallel::with_world(|w| dem::parallel::lead_advance(d, steps, w, None))
+    {
+        return r.map_err(|source| RunError::Engine {
+            engine: E::LABEL,
+            realisation: k,
+            time: sys.time(),
+            unit: E::TIME_UNIT,
+            source: Box::new(source),
+        });
+    }
+    sys.advance(steps).map_err(|e| engine_err(k, sys, e))
+}
+
 fn clock_of<E: Engine>(sys: &E, start_step: u64, samples: u64) -> Clock {
     Clock {
         step: sys.step_count(),
@@ -275,8 +295,7 @@ pub fn run<S: System>(
                     stopped = true;
                     break;
                 }
-                sys.advance(sch.steps_per_sample)
-                    .map_err(|e| engine_err(k, &sys, e))?;
+                advance(&mut sys, sch.steps_per_sample, k)?;
                 let ctl = S::sample(case, &mut rec, &mut sys, &ctx).map_err(sys_err)?;
                 clock = clock_of(&sys, clock.start_step, clock.samples + 1);
                 this_call += 1;

@@ -526,6 +526,68 @@ impl<C: Comm> Decomposed<C> {
     }
 }
 
+/// The command word of [`lead_advance`]'s broadcast: stop following.
+const STOP: u64 = 0;
+/// The command word of [`lead_advance`]'s broadcast: advance the state that follows.
+const ADVANCE: u64 = 1;
+
+/// For programs whose set-up, sampling and output stay on rank 0 (the case framework): on
+/// rank 0, advances the global `sys` by `steps` over all ranks of `comm` (the others are in
+/// [`follow`]) and gathers the result back into `sys`. Each call sends the whole state to
+/// every rank (in the checkpoint format, so the result is the serial run's): meant for many
+/// steps between two samples. Collective.
+pub fn lead_advance<C: Comm>(
+    sys: &mut System,
+    steps: u64,
+    comm: &C,
+    dims: Option<[usize; 3]>,
+) -> Result<()> {
+    let bytes = sys.checkpoint_bytes();
+    let mut w = Vec::with_capacity(bytes.len() / 8 + 4);
+    w.extend([ADVANCE, steps, bytes.len() as u64]);
+    w.extend(bytes.chunks(8).map(|c| {
+        let mut b = [0u8; 8];
+        b[..c.len()].copy_from_slice(c);
+        u64::from_le_bytes(b)
+    }));
+    comm.broadcast(w);
+    let mut d = Decomposed::new(sys.clone(), comm, dims)?;
+    d.run(steps)?;
+    *sys = d.gather().expect("rank 0 gathers");
+    Ok(())
+}
+
+/// On rank 0: ends the [`follow`] loops of the other ranks. Collective.
+pub fn stop_followers<C: Comm>(comm: &C) {
+    comm.broadcast(vec![STOP]);
+}
+
+/// On ranks other than 0: takes part in every [`lead_advance`] of rank 0 until
+/// [`stop_followers`]. Errors are reported by rank 0 (every rank meets them at the same
+/// step), so this rank just waits for the next command. Collective.
+pub fn follow<C: Comm>(comm: &C, dims: Option<[usize; 3]>) {
+    loop {
+        let w = comm.broadcast(Vec::new());
+        if w.first() != Some(&ADVANCE) {
+            return;
+        }
+        let (steps, len) = (w[1], w[2] as usize);
+        let bytes: Vec<u8> = w[3..]
+            .iter()
+            .flat_map(|x| x.to_le_bytes())
+            .take(len)
+            .collect();
+        let Ok(sys) = System::from_checkpoint_bytes(&bytes, Path::new("(rank 0's state)")) else {
+            continue;
+        };
+        if let Ok(mut d) = Decomposed::new(sys, comm, dims)
+            && d.run(steps).is_ok()
+        {
+            d.gather();
+        }
+    }
+}
+
 /// The history of pair `q` if it is not blank (a blank history is the state of every pair
 /// out of contact).
 fn history(l: &PairList, q: usize, plastic: bool) -> Option<(V3, PlasticMemory)> {

@@ -29,10 +29,10 @@ mod layout;
 mod mpi;
 mod record;
 
-pub use driver::{Decomposed, Timings};
+pub use driver::{Decomposed, Timings, follow, lead_advance, stop_followers};
 pub use layout::{Layout, ProcGrid};
 #[cfg(feature = "mpi")]
-pub use mpi::MpiComm;
+pub use mpi::{MpiComm, init_world, with_world};
 
 use std::sync::{Arc, Barrier, Mutex};
 

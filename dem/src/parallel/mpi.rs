@@ -106,6 +106,41 @@ impl MpiComm {
     }
 }
 
+thread_local! {
+    /// The world of a process started by `mpirun` with more than one rank
+    /// ([`init_world`]).
+    static WORLD: std::cell::RefCell<Option<MpiComm>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Whether a launcher (`mpirun`, `srun`) started this process as one of several ranks.
+fn launched() -> bool {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some())
+}
+
+/// For a program that is a plain serial program unless started by `mpirun`: when a launcher
+/// started it, initialises MPI and, with more than one rank, keeps the world for
+/// [`with_world`] on this thread and returns this rank; otherwise (no launcher, or one rank)
+/// `None`.
+pub fn init_world() -> Result<Option<usize>> {
+    if !launched() {
+        return Ok(None);
+    }
+    let w = MpiComm::init()?;
+    if w.size() < 2 {
+        return Ok(None);
+    }
+    let rank = w.rank();
+    WORLD.with(|c| *c.borrow_mut() = Some(w));
+    Ok(Some(rank))
+}
+
+/// `f` of the world kept by [`init_world`] (on the thread that called it), if any.
+pub fn with_world<T>(f: impl FnOnce(&MpiComm) -> T) -> Option<T> {
+    WORLD.with(|c| c.borrow().as_ref().map(f))
+}
+
 fn count(n: usize) -> i32 {
     i32::try_from(n).expect("an MPI message of more than 2^31 words")
 }
