@@ -163,6 +163,8 @@ fn chute_split_over_ranks_is_bitwise_the_serial_run() {
         (2, None, 2),
         (3, None, 1),
         (4, Some([2, 2, 1]), 1),
+        // split along z: the upper rank holds no sphere (the flow is 41 mm deep in a 0.2 m box)
+        (2, Some([1, 1, 2]), 1),
     ] {
         let (g, seen) = run_split(&global, n, dims, threads, steps);
         assert_eq!(g.step_count(), steps);
@@ -171,7 +173,7 @@ fn chute_split_over_ranks_is_bitwise_the_serial_run() {
             "{n} ranks ({dims:?}, {threads} threads each): state after {steps} steps differs \
              from the serial run"
         );
-        if n > 1 {
+        if n > 1 && dims != Some([1, 1, 2]) {
             let s = |f: fn(&Seen) -> usize| seen.iter().map(f).sum::<usize>();
             assert!(
                 s(|x| x.migrated) > 20,

@@ -19,9 +19,11 @@
 //! between list builds. The rebuild is decided on the largest displacement of all ranks (one
 //! reduction per step); at a rebuild spheres migrate to their new owners with their plane and
 //! mesh histories, each pair history goes to the owners of both spheres, and the ghosts are
-//! selected anew. The result is bitwise identical to the serial run for any rank count and
-//! any thread count per rank (tested with in-process ranks, [`ThreadComm`], in the default
-//! suite and over MPI with the feature).
+//! selected anew. For a system in id order (built with spatial reordering off) the result is
+//! bitwise identical to the serial run for any rank count and any thread count per rank;
+//! otherwise the rank counts agree bitwise among themselves and with the serial run to
+//! rounding (tested with in-process ranks, [`ThreadComm`], in the default suite and over MPI
+//! with the feature; figures in docs/performance.md, "MPI").
 
 mod driver;
 mod layout;
