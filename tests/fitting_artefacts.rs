@@ -39,6 +39,7 @@ fn dataset(history: Option<&FlowHistory>, seed: u64) -> (Dataset, Vec<Vec<f64>>)
         y: (0..NB).map(|k| (k as f64 + 0.5) * dy).collect(),
         gamma_dot: steady_shear(),
         temperature: None,
+        diffusivity: None,
     };
     let mut problem = Problem::well_mixed(
         Mixture {
@@ -102,6 +103,7 @@ fn ramp() -> FlowHistory {
         times: vec![0.0, 2.0],
         gamma_dot: vec![g.iter().map(|v| 0.1 * v).collect(), g],
         temperature: None,
+        diffusivity: None,
         pieces: 4,
     }
 }

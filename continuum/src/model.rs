@@ -17,7 +17,7 @@
 
 use crate::effect::{
     Asymmetric, DiffusionScale, Effect, FanSchlick, LocalShearDiffusion, LocalShearSegregation,
-    MixtureDiffusion, PressureScaling, Saturation, ThermalDiffusion,
+    MeasuredDiffusion, MixtureDiffusion, PressureScaling, Saturation, ThermalDiffusion,
 };
 use std::sync::Arc;
 
@@ -106,6 +106,11 @@ pub struct FlowProfile {
     pub gamma_dot: Vec<f64>,
     /// Granular temperature `T` at the bin centres (m^2/s^2), if measured.
     pub temperature: Option<Vec<f64>>,
+    /// Measured diffusivity normal to the base at the bin centres (m^2/s), if measured (the
+    /// mean-square-displacement diffusivity `D_msd` of a particle dataset); the
+    /// `measured_diffusion` effect uses it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diffusivity: Option<Vec<f64>>,
 }
 
 impl FlowProfile {
@@ -117,6 +122,7 @@ impl FlowProfile {
             y: (0..nbins).map(|j| (j as f64 + 0.5) * dy).collect(),
             gamma_dot: vec![gamma_dot; nbins],
             temperature: None,
+            diffusivity: None,
         }
     }
 
@@ -151,6 +157,14 @@ impl FlowProfile {
             .map(|t| interp_clamped(&self.y, t, y))
     }
 
+    /// The measured diffusivity at height `y` (m^2/s), if the profile has one: linear between
+    /// bin centres, constant beyond.
+    pub fn diffusivity_at(&self, y: f64) -> Option<f64> {
+        self.diffusivity
+            .as_ref()
+            .map(|d| interp_clamped(&self.y, d, y))
+    }
+
     /// The profile seen upside down (`y -> H - y`): the flow after an inversion.
     pub fn flipped(&self) -> FlowProfile {
         let h = self.height;
@@ -162,11 +176,16 @@ impl FlowProfile {
                 .temperature
                 .as_ref()
                 .map(|t| t.iter().rev().copied().collect()),
+            diffusivity: self
+                .diffusivity
+                .as_ref()
+                .map(|d| d.iter().rev().copied().collect()),
         }
     }
 
     /// Checks the profile: `H > 0`, at least one bin, bin centres at `(j + 1/2) H / n` (to
-    /// `1e-6 H`), `gamma_dot > 0` and finite, `T > 0` and finite where present, equal lengths.
+    /// `1e-6 H`), `gamma_dot > 0` and finite, `T` and the diffusivity `> 0` and finite where
+    /// present, equal lengths.
     pub fn validate(&self) -> Result<(), ModelError> {
         if !(self.height.is_finite() && self.height > 0.0) {
             return Err(ModelError::InvalidInput {
@@ -213,10 +232,14 @@ impl FlowProfile {
                 });
             }
         }
-        if let Some(t) = &self.temperature {
+        for (name, col, unit) in [
+            ("temperature", &self.temperature, "m^2/s^2"),
+            ("diffusivity", &self.diffusivity, "m^2/s"),
+        ] {
+            let Some(t) = col else { continue };
             if t.len() != n {
                 return Err(ModelError::LengthMismatch {
-                    field: "temperature".into(),
+                    field: name.into(),
                     expected: n,
                     got: t.len(),
                 });
@@ -224,9 +247,9 @@ impl FlowProfile {
             for (j, &v) in t.iter().enumerate() {
                 if !(v.is_finite() && v > 0.0) {
                     return Err(ModelError::InvalidInput {
-                        field: format!("temperature[{j}]"),
+                        field: format!("{name}[{j}]"),
                         value: v,
-                        allowed: "finite and > 0 (m^2/s^2)".into(),
+                        allowed: format!("finite and > 0 ({unit})"),
                     });
                 }
             }
@@ -443,6 +466,11 @@ impl Model {
         self.effects.iter().any(|e| e.needs_temperature())
     }
 
+    /// Whether any effect needs a measured diffusivity profile ([`FlowProfile::diffusivity`]).
+    pub fn needs_diffusivity(&self) -> bool {
+        self.effects.iter().any(|e| e.needs_diffusivity())
+    }
+
     /// Whether the flux is linear in `c` (no effect depends on `c`): one Newton iteration
     /// per implicit stage is then exact.
     pub fn is_linear(&self) -> bool {
@@ -536,9 +564,16 @@ pub fn library_effect_names() -> &'static [&'static str] {
 /// Effects from the literature that are available by name but not in the default candidate
 /// set of the diagnosis (they overlap with combinations of the standard ones): `fan_schlick`
 /// (Fan et al. 2014, Schlick et al. 2015), `pressure_scaling` (Trewhela, Ancey & Gray
-/// 2021) and `jones_quadratic` (Jones et al. 2018).
+/// 2021), `jones_quadratic` (Jones et al. 2018) and `measured_diffusion` (the diffusivity of
+/// the particles' mean-square displacements, as Fan et al. 2014 measure it; needs a measured
+/// diffusivity profile).
 pub fn literature_effect_names() -> &'static [&'static str] {
-    &["fan_schlick", "pressure_scaling", "jones_quadratic"]
+    &[
+        "fan_schlick",
+        "pressure_scaling",
+        "jones_quadratic",
+        "measured_diffusion",
+    ]
 }
 
 /// A library effect by name, `None` for an unknown name.
@@ -554,6 +589,7 @@ pub fn library_effect(name: &str) -> Option<Box<dyn Effect>> {
         "fan_schlick" => Box::new(FanSchlick),
         "pressure_scaling" => Box::new(PressureScaling),
         "jones_quadratic" => Box::new(crate::jones::JonesQuadratic),
+        "measured_diffusion" => Box::new(MeasuredDiffusion),
         _ => return None,
     })
 }

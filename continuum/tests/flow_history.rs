@@ -37,6 +37,7 @@ fn a_doubled_shear_rate_runs_the_clock_twice_as_fast() {
         times: vec![0.0, 100.0],
         gamma_dot: vec![scaled(&base, 2.0), scaled(&base, 2.0)],
         temperature: None,
+        diffusivity: None,
         pieces: 3,
     });
     let opts = SolverOptions::default();
@@ -58,6 +59,7 @@ fn a_spin_up_ramp_is_the_constant_flow_at_the_sheared_time() {
         times: vec![0.0, 2.0],
         gamma_dot: vec![scaled(&base, 0.1), scaled(&base, 1.0)],
         temperature: None,
+        diffusivity: None,
         pieces: 4,
     });
     let opts = SolverOptions::default();
@@ -97,6 +99,7 @@ fn a_bad_history_is_refused_with_its_field() {
         times: vec![0.0, 1.0],
         gamma_dot: vec![scaled(&base, 1.0)],
         temperature: None,
+        diffusivity: None,
         pieces: 4,
     });
     let e = solve_bins(&model, &[1.0, 1.0], &p, &[1.0], &SolverOptions::default()).unwrap_err();

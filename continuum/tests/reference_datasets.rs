@@ -74,6 +74,7 @@ fn load(name: &str) -> Reference {
         y: first.iter().map(|r| r[1]).collect(),
         gamma_dot: first.iter().map(|r| r[4]).collect(),
         temperature: None,
+        diffusivity: None,
     };
     let c_initial = first.iter().map(|r| r[2]).collect();
     let (_, trows) = read_csv(&dir.join("truth_profiles.csv"));

@@ -362,12 +362,23 @@ pub fn effect_list(model: &Model) -> Vec<String> {
     }
 }
 
-/// Checks that the model can run on the dataset (temperature where an effect needs it).
+/// Checks that the model can run on the dataset (temperature and measured diffusivity where
+/// an effect needs them).
 fn check_model(model: &Model, profiles: &Profiles) -> Result<(), FitError> {
     if model.needs_temperature() && profiles.temperature.is_none() {
         return Err(FitError::Model(format!(
             "{} needs a granular-temperature profile (CSV column `T`), which the dataset lacks",
             effect_list(model).join(", ")
+        )));
+    }
+    if let Some(e) = model.effects().iter().find(|e| e.needs_diffusivity())
+        && profiles.diffusivity().is_none()
+    {
+        return Err(FitError::Model(format!(
+            "{} needs a measured diffusivity profile (CSV column `D_msd`, m^2/s, > 0 somewhere), \
+             which the dataset lacks (the coarse-graining writes it when the dumps carry \
+             particle ids and at least two flow snapshots)",
+            e.name()
         )));
     }
     Ok(())

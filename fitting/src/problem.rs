@@ -316,6 +316,7 @@ impl ContinuumForward {
             y: profiles.y.clone(),
             gamma_dot: profiles.gamma_dot.clone(),
             temperature: profiles.temperature.clone(),
+            diffusivity: profiles.diffusivity(),
         };
         let mixture = continuum::Mixture {
             d_small: dataset.d_small,
@@ -344,6 +345,7 @@ impl ContinuumForward {
                         .map(|r| r.iter().map(|v| v.max(tfloor.unwrap_or(0.0))).collect())
                         .collect()
                 }),
+                diffusivity: profiles.diffusivity_t(),
                 pieces: measurement.pieces.max(1),
             });
         }

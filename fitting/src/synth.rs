@@ -65,13 +65,34 @@ fn normal(rng: &mut rand_chacha::ChaCha8Rng) -> f64 {
 
 /// The model's noise-free bin averages `[time][bin]` at `0` and `spec.times`.
 pub fn truth(model: &Model, params: &[f64], spec: &SynthSpec) -> Result<Vec<Vec<f64>>, FitError> {
+    truth_with_diffusivity(model, params, spec, None)
+}
+
+/// [`truth`] with a measured diffusivity profile (m^2/s, one value per bin) in the flow the
+/// model sees (for `measured_diffusion`).
+pub fn truth_with_diffusivity(
+    model: &Model,
+    params: &[f64],
+    spec: &SynthSpec,
+    diffusivity: Option<&[f64]>,
+) -> Result<Vec<Vec<f64>>, FitError> {
     let nb = spec.gamma_dot.len();
     let dy = spec.height / nb as f64;
+    if let Some(d) = diffusivity
+        && d.len() != nb
+    {
+        return Err(FitError::Model(format!(
+            "synthesising {}: the diffusivity profile has {} values, the shear-rate profile {nb}",
+            spec.name,
+            d.len()
+        )));
+    }
     let flow = FlowProfile {
         height: spec.height,
         y: (0..nb).map(|k| (k as f64 + 0.5) * dy).collect(),
         gamma_dot: spec.gamma_dot.clone(),
         temperature: spec.temperature.clone(),
+        diffusivity: diffusivity.map(<[f64]>::to_vec),
     };
     let mixture = Mixture {
         d_small: spec.d_small,
@@ -93,7 +114,18 @@ pub fn truth(model: &Model, params: &[f64], spec: &SynthSpec) -> Result<Vec<Vec<
 
 /// A dataset of the model's profiles with noise (see the module documentation).
 pub fn synthesize(model: &Model, params: &[f64], spec: &SynthSpec) -> Result<Dataset, FitError> {
-    let c = truth(model, params, spec)?;
+    synthesize_with_diffusivity(model, params, spec, None)
+}
+
+/// [`synthesize`] with a measured diffusivity profile (m^2/s, one value per bin, the same at
+/// every time): the model sees it, and the dataset carries it as the column `D_msd`.
+pub fn synthesize_with_diffusivity(
+    model: &Model,
+    params: &[f64],
+    spec: &SynthSpec,
+    diffusivity: Option<&[f64]>,
+) -> Result<Dataset, FitError> {
+    let c = truth_with_diffusivity(model, params, spec, diffusivity)?;
     let nb = spec.gamma_dot.len();
     let dy = spec.height / nb as f64;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.seed);
@@ -116,7 +148,9 @@ pub fn synthesize(model: &Model, params: &[f64], spec: &SynthSpec) -> Result<Dat
                 temperature: spec.temperature.as_ref().map(|v| v[k]),
                 vx: None,
                 phi: None,
-                extra: Default::default(),
+                extra: diffusivity
+                    .map(|d| [("D_msd".to_string(), d[k])].into_iter().collect())
+                    .unwrap_or_default(),
             });
         }
     }

@@ -96,6 +96,7 @@ fn an_extra_effect_gives_its_own_prediction() {
             y: ds.profiles().unwrap().y,
             gamma_dot: ds.profiles().unwrap().gamma_dot,
             temperature: None,
+            diffusivity: None,
         },
         0.5,
     );

@@ -7,7 +7,7 @@
 use super::UsageError;
 use super::dump_import::{self, require_axis};
 use super::output::{print_json, table};
-use crate::dataset::{DatasetOptions, ErrorMethod, dataset_from_snapshots, direct};
+use crate::dataset::{DatasetOptions, ErrorMethod, dataset_from_snapshots, direct, stress};
 use crate::fsutil;
 use anyhow::Context;
 use clap::Args;
@@ -21,6 +21,10 @@ use std::path::PathBuf;
 Example (the LIGGGHTS sample of this repository):
   segflow coarse-grain tests/data/liggghts_dump/flow_*.dump --axis z --bins 20 \\
       --small-type 1 --wall-types 3 --timestep-size 1.3e-5 --out my-dataset
+
+Bins: by default the layer depth is cut into bins of about 0.5 large diameters (the nearest
+whole number of them, at least 2); --bin-width W sets W large diameters, --bins N a fixed
+count (one or the other).
 
 Times: ITEM: TIME where the dump has it, else timestep x --timestep-size, minus --t0.
 y = 0 is the mean top of the wall particles below the flow (the rough base), or the box
@@ -68,9 +72,15 @@ pub struct CoarseGrainArgs {
     /// Streamwise axis (shear rate d v / d y of this component).
     #[arg(long, default_value = "x", value_parser = parse_axis)]
     pub flow_axis: Axis,
-    /// Number of equal bins tiling the flowing layer [0, H] (1..=10000).
-    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=10_000))]
-    pub bins: u32,
+    /// Number of equal bins tiling the flowing layer [0, H] (1..=10000); instead of
+    /// --bin-width.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub bins: Option<u32>,
+    /// Bin width in large diameters (> 0): the layer depth is cut into the nearest whole
+    /// number of such bins (at least 2). Default 0.5 (the chute pipeline's
+    /// `output.bin_width`) unless --bins is given.
+    #[arg(long, value_name = "D_LARGE", allow_hyphen_values = true)]
+    pub bin_width: Option<f64>,
     /// Atom type(s) of the small species (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "1")]
     pub small_type: Vec<u32>,
@@ -141,10 +151,23 @@ pub struct CoarseGrainArgs {
     /// cannot be made (by default such columns are left out with a note).
     #[arg(long)]
     pub direct: bool,
+    /// The per-atom stress columns (stress times volume, Pa m^3, of `compute stress/atom`)
+    /// whose sum is the trace, `XX,YY,ZZ`; default: the first `c_NAME[1..3]` triple of the
+    /// dump header, when it has one. They give the pressure `p` (and `p_err`).
+    #[arg(long, value_name = "XX,YY,ZZ", value_delimiter = ',', num_args = 1)]
+    pub stress_columns: Vec<String>,
+    /// Particle density per atom type, `TYPE=KG_PER_M3`, comma-separated or repeated, for the
+    /// inertial number `I = gamma_dot d_mix / sqrt(p / rho)` (with the stress columns).
+    #[arg(long, value_name = "TYPE=KG_PER_M3", value_delimiter = ',', value_parser = stress::parse_density)]
+    pub density: Vec<(u32, f64)>,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     pub json: bool,
 }
+
+/// Default bin width of `segflow coarse-grain` in large diameters (the chute pipeline's
+/// `output.bin_width` default).
+pub const DEFAULT_BIN_WIDTH: f64 = 0.5;
 
 fn parse_axis(s: &str) -> Result<Axis, String> {
     s.parse()
@@ -196,6 +219,23 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         ))
         .into());
     }
+    let bin_width = match (args.bins, args.bin_width) {
+        (Some(_), Some(_)) => {
+            return Err(UsageError(
+                "--bins and --bin-width both set the bins: give one of them".into(),
+            )
+            .into());
+        }
+        (Some(_), None) => None,
+        (None, Some(w)) if w > 0.0 && w.is_finite() => Some(w),
+        (None, Some(w)) => {
+            return Err(UsageError(format!(
+                "--bin-width {w} is out of range (allowed: > 0 large diameters)"
+            ))
+            .into());
+        }
+        (None, None) => Some(DEFAULT_BIN_WIDTH),
+    };
     if args.axis == args.flow_axis {
         return Err(UsageError("--axis and --flow-axis must differ".into()).into());
     }
@@ -204,6 +244,14 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
     }
     if let Some(t) = args.small_type.iter().find(|t| args.wall_types.contains(t)) {
         return Err(UsageError(format!("type {t} is both --small-type and --wall-types")).into());
+    }
+    if !args.stress_columns.is_empty() && args.stress_columns.len() != 3 {
+        return Err(UsageError(format!(
+            "--stress-columns needs three column names (XX,YY,ZZ), got {}: {}",
+            args.stress_columns.len(),
+            args.stress_columns.join(",")
+        ))
+        .into());
     }
     let mut read = ReadOptions::default();
     for &(t, r) in &args.radius_of_type {
@@ -272,7 +320,8 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         ),
         axis: args.axis,
         flow_axis: args.flow_axis,
-        bins: args.bins as usize,
+        bins: args.bins.map_or(20, |b| b as usize),
+        bin_width,
         kernel,
         small_species: args.small_type.iter().map(|t| t - 1).collect(),
         window: args.window,
@@ -291,7 +340,7 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         msd_lag: args.msd_lag,
         require_direct: args.direct,
     };
-    let conv = dataset_from_snapshots(&snaps, &opts).with_context(|| {
+    let mut conv = dataset_from_snapshots(&snaps, &opts).with_context(|| {
         if flow_axis_missing {
             format!(
                 "building the dataset (the dumps have no {} column: strips along --flow-axis \
@@ -305,6 +354,7 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
     if conv.spatial_blocks {
         require_axis(&frames, fk, STRIPS_NEED)?;
     }
+    let pressure = pressure_columns(&args, &frames, &snaps, &opts, &mut conv)?;
     conv.dataset
         .write(&args.out)
         .with_context(|| format!("writing the dataset to {}", args.out.display()))?;
@@ -322,7 +372,7 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
             args.axis,
             conv.geometry.base,
             conv.geometry.base + conv.geometry.height,
-            args.bins as usize,
+            conv.bins,
         );
         spec.flow_axis = args.flow_axis;
         spec.kernel = kernel;
@@ -347,7 +397,8 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         "out": args.out.display().to_string(),
         "snapshots": snaps.len(),
         "profile_times": times,
-        "bins": args.bins,
+        "bins": conv.bins,
+        "bin_width_d_large": conv.geometry.height / (conv.bins as f64 * ds.d_large),
         "base": conv.geometry.base,
         "height": conv.geometry.height,
         "phi_bulk": conv.geometry.phi_bulk,
@@ -363,6 +414,7 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         "initial_snapshot": args.initial,
         "dem_onset": conv.dem_onset,
         "forces": forces.as_ref().map(|p| p.display().to_string()),
+        "pressure": pressure,
         "direct": {
             "w_s": conv.direct.w_s_complete(),
             "D_msd": conv.direct.msd_complete(),
@@ -395,6 +447,16 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         vec![
             "layer depth H [m]".into(),
             format!("{:.6}", conv.geometry.height),
+        ],
+        vec![
+            "bins".into(),
+            format!(
+                "{} of {:.4} m = {:.3} d_large{}",
+                conv.bins,
+                conv.geometry.height / conv.bins as f64,
+                conv.geometry.height / (conv.bins as f64 * ds.d_large),
+                if args.bins.is_some() { " (--bins)" } else { "" }
+            ),
         ],
         vec![
             "bulk solid fraction".into(),
@@ -488,9 +550,105 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
     if let Some(p) = &forces {
         rows.push(vec!["mean forces per bin".into(), p.display().to_string()]);
     }
+    rows.push(vec![
+        "pressure p, inertial number I".into(),
+        match &pressure {
+            None => "none (no per-atom stress columns in the dumps)".into(),
+            Some(p) => format!(
+                "from {}: p {}, p_err {}, I {}",
+                p.columns.join(" "),
+                if p.p { "written" } else { "left out" },
+                if p.p_err { "written" } else { "left out" },
+                if p.inertial { "written" } else { "left out" },
+            ),
+        },
+    ]);
+    for n in pressure.iter().flat_map(|p| &p.notes) {
+        rows.push(vec!["note".into(), n.clone()]);
+    }
     print!("{}", table(&rows));
     println!("wrote {}", args.out.join("dataset.toml").display());
     Ok(summary)
+}
+
+/// The pressure columns (`p`, `p_err`, `I`) from the dumps' per-atom stress, added to the
+/// conversion's rows ([`stress`]); `None` when the dumps have no stress columns and none were
+/// named.
+fn pressure_columns(
+    args: &CoarseGrainArgs,
+    frames: &[dem::io::dump::DumpFrame],
+    snaps: &[Snapshot],
+    opts: &DatasetOptions,
+    conv: &mut crate::dataset::Conversion,
+) -> anyhow::Result<Option<stress::PressureColumns>> {
+    let names: [String; 3] = if args.stress_columns.len() == 3 {
+        [
+            args.stress_columns[0].clone(),
+            args.stress_columns[1].clone(),
+            args.stress_columns[2].clone(),
+        ]
+    } else {
+        match frames
+            .first()
+            .and_then(|f| stress::detect_columns(&f.columns))
+        {
+            Some(n) => n,
+            None if !args.density.is_empty() => {
+                return Err(UsageError(
+                    "--density is for the inertial number, which needs per-atom stress columns \
+                     (`c_NAME[1..3]` of compute stress/atom, or --stress-columns); the dumps \
+                     have none"
+                        .into(),
+                )
+                .into());
+            }
+            None => return Ok(None),
+        }
+    };
+    let density = if args.density.is_empty() {
+        None
+    } else {
+        let first = &frames[0];
+        let group = |small: bool| -> anyhow::Result<f64> {
+            let mut value: Option<(u32, f64)> = None;
+            let types: std::collections::BTreeSet<u32> = first
+                .atom_type
+                .iter()
+                .copied()
+                .filter(|t| !args.wall_types.contains(t) && args.small_type.contains(t) == small)
+                .collect();
+            for t in types {
+                let Some(&(_, rho)) = args.density.iter().rev().find(|(ty, _)| *ty == t) else {
+                    return Err(UsageError(format!(
+                        "--density gives no density for type {t} (a flowing {} type)",
+                        if small { "small" } else { "large" }
+                    ))
+                    .into());
+                };
+                if let Some((t0, r0)) = value
+                    && r0 != rho
+                {
+                    return Err(UsageError(format!(
+                        "--density: types {t0} and {t} of the {} species have different \
+                         densities ({r0} and {rho} kg/m^3); the inertial number takes one per \
+                         species",
+                        if small { "small" } else { "large" }
+                    ))
+                    .into());
+                }
+                value = Some((t, rho));
+            }
+            Ok(value.map_or(f64::NAN, |v| v.1))
+        };
+        Some(stress::SpeciesDensity {
+            small: group(true)?,
+            large: group(false)?,
+        })
+    };
+    let stress = stress::read_stress(frames, &names).context("reading the stress columns")?;
+    Ok(Some(stress::add_pressure(
+        conv, snaps, &stress, opts, names, density,
+    )))
 }
 
 /// Checks that the snapshots are of one system and that the type options name atoms of it:

@@ -66,6 +66,7 @@ use fitting::data::{Dataset, Row};
 pub mod direct;
 mod errors;
 mod layer;
+pub mod stress;
 pub use direct::DirectColumns;
 use errors::correlated_errors;
 use layer::small_radius;
@@ -118,8 +119,12 @@ pub struct DatasetOptions {
     pub axis: Axis,
     /// Streamwise axis, default x.
     pub flow_axis: Axis,
-    /// Number of equal bins tiling `[0, H]`, default 20.
+    /// Number of equal bins tiling `[0, H]`, default 20 (used when `bin_width` is `None`).
     pub bins: usize,
+    /// Bin width in large diameters: the number of bins is then the nearest whole number of
+    /// such bins in the layer depth (at least 2), as the chute pipeline's `output.bin_width`
+    /// gives it; `None` (default): `bins`.
+    pub bin_width: Option<f64>,
     /// Coarse-graining kernel, default exact binning.
     pub kernel: Kernel,
     /// Species (type - 1 for dumps) counted as small, default `[0]`.
@@ -159,6 +164,7 @@ impl Default for DatasetOptions {
             axis: Axis::Z,
             flow_axis: Axis::X,
             bins: 20,
+            bin_width: None,
             kernel: Kernel::Exact,
             small_species: vec![0],
             window: None,
@@ -216,6 +222,8 @@ pub struct Conversion {
     pub dataset: Dataset,
     /// The flowing layer used.
     pub geometry: LayerGeometry,
+    /// The number of bins used (given, or from [`DatasetOptions::bin_width`]).
+    pub bins: usize,
     /// The averaged profiles, one per window.
     pub profiles: Vec<AveragedProfile>,
     /// Optional columns left out because some row had no valid value (`T`, `vx`, `phi`).
@@ -246,6 +254,11 @@ fn validate(opts: &DatasetOptions, snaps: &[Snapshot]) -> Result<(), DatasetErro
     }
     if opts.bins == 0 {
         return Err(bad("bins", 0, ">= 1"));
+    }
+    if let Some(w) = opts.bin_width
+        && !(w > 0.0 && w.is_finite())
+    {
+        return Err(bad("bin width", w, "finite, > 0 large diameters"));
     }
     if opts.axis == opts.flow_axis {
         return Err(bad(
@@ -293,16 +306,6 @@ pub fn dataset_from_snapshots(
     opts: &DatasetOptions,
 ) -> Result<Conversion, DatasetError> {
     let geometry = layer_geometry(snaps, opts)?;
-    let mut spec = ProfileSpec::new(
-        opts.axis,
-        geometry.base,
-        geometry.base + geometry.height,
-        opts.bins,
-    );
-    spec.flow_axis = opts.flow_axis;
-    spec.kernel = opts.kernel;
-    spec.small_species = opts.small_species.clone();
-    spec.walls_in_solid_fraction = true;
     // Mixture from the first snapshot.
     let s0 = &snaps[0];
     let (mut v_small, mut v_all, mut r_large, mut n_large) = (0.0, 0.0, 0.0, 0usize);
@@ -327,6 +330,29 @@ pub fn dataset_from_snapshots(
     }
     let d_large = 2.0 * r_large / n_large as f64;
     let c_mean = v_small / v_all;
+    // The bins: as given, or the nearest whole number of `bin_width` large diameters.
+    let resolved;
+    let opts = match opts.bin_width {
+        Some(w) => {
+            resolved = DatasetOptions {
+                bins: ((geometry.height / (w * d_large)).round() as usize).max(2),
+                bin_width: None,
+                ..opts.clone()
+            };
+            &resolved
+        }
+        None => opts,
+    };
+    let mut spec = ProfileSpec::new(
+        opts.axis,
+        geometry.base,
+        geometry.base + geometry.height,
+        opts.bins,
+    );
+    spec.flow_axis = opts.flow_axis;
+    spec.kernel = opts.kernel;
+    spec.small_species = opts.small_species.clone();
+    spec.walls_in_solid_fraction = true;
     // The flow snapshots (after the initial one, if it stands alone) and their windows.
     let first_flow = usize::from(opts.initial_snapshot);
     if opts.initial_snapshot && snaps.len() < 2 {
@@ -655,6 +681,7 @@ pub fn dataset_from_snapshots(
     Ok(Conversion {
         dataset,
         geometry,
+        bins: opts.bins,
         profiles: averaged,
         dropped_columns,
         floored,

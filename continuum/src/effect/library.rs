@@ -343,3 +343,56 @@ impl Effect for ThermalDiffusion {
         }
     }
 }
+
+/// Name of the `measured_diffusion` effect's parameter `k_M`.
+pub const K_M: &str = "k_M";
+
+/// `measured_diffusion`: the diffusivity is the particles' own, `D = k_M D_msd(y, t)`, with
+/// `D_msd` the measured mean-square-displacement diffusivity normal to the base
+/// ([`Site::diffusivity`], interpolated in `y` and, with a measured flow history, in `t`).
+/// As a factor of the base diffusivity: `k_M D_msd / D0`, so the effect replaces the shape
+/// and the scale of `D` (not the segregation velocity scale `w0 = (D0/R1)(1 - dbar)`).
+/// `k_M` free (dimensionless, log scale, [1e-2, 1e2]); 1: the model diffuses exactly as the
+/// particles do.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MeasuredDiffusion;
+
+impl Effect for MeasuredDiffusion {
+    fn name(&self) -> &str {
+        "measured_diffusion"
+    }
+    fn explanation(&self) -> &str {
+        "the diffusivity is the measured one of the particles, D = k_M D_msd(y, t) (mean-square \
+         displacements, as Fan et al. 2014 measure it): its depth shape and time course as in \
+         the DEM"
+    }
+    fn params(&self) -> Vec<ParamSpec> {
+        vec![ParamSpec::new(
+            K_M,
+            1.0,
+            1e-2,
+            1e2,
+            true,
+            "scale of the measured diffusivity, D = k_M D_msd (dimensionless; 1: as measured)",
+        )]
+    }
+    fn needs_diffusivity(&self) -> bool {
+        true
+    }
+    fn is_linear(&self) -> bool {
+        true
+    }
+    fn diffusivity_factor(&self, p: &[f64], s: &Site, _c: f64) -> f64 {
+        p[0] * s.diffusivity / s.d0
+    }
+    fn diffusivity_factor_dc(&self, _p: &[f64], _s: &Site, _c: f64) -> f64 {
+        0.0
+    }
+    fn apply(&self, p: &[f64], sites: &[Site], _c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
+        for ((d, dd), s) in acc.dfac.iter_mut().zip(&mut acc.dfac_dc).zip(sites) {
+            let f = p[0] * s.diffusivity / s.d0;
+            *d *= f;
+            *dd *= f;
+        }
+    }
+}

@@ -48,6 +48,9 @@ pub struct Site {
     /// `d(ln T)/dy` at the face (1/m), the difference of `ln T` between the neighbouring cell
     /// centres over their distance; 0 when the profile has no temperature.
     pub dlnt_dy: f64,
+    /// Measured diffusivity at the face (m^2/s), interpolated from the profile's
+    /// [`crate::FlowProfile::diffusivity`]; NaN when the profile has none.
+    pub diffusivity: f64,
     /// Small-species diameter (m).
     pub d_small: f64,
     /// Large-species diameter (m).
@@ -163,6 +166,12 @@ pub trait Effect: Send + Sync + std::fmt::Debug {
 
     /// Whether the effect needs a granular-temperature profile.
     fn needs_temperature(&self) -> bool {
+        false
+    }
+
+    /// Whether the effect needs a measured diffusivity profile
+    /// ([`crate::FlowProfile::diffusivity`], the dataset column `D_msd`).
+    fn needs_diffusivity(&self) -> bool {
         false
     }
 
@@ -285,7 +294,7 @@ pub trait Effect: Send + Sync + std::fmt::Debug {
 mod library;
 pub use library::{
     Asymmetric, DiffusionScale, FanSchlick, LocalShearDiffusion, LocalShearSegregation,
-    MixtureDiffusion, PressureScaling, Saturation, ThermalDiffusion,
+    MeasuredDiffusion, MixtureDiffusion, PressureScaling, Saturation, ThermalDiffusion,
 };
 
 #[cfg(test)]

@@ -12,6 +12,7 @@ pub(crate) fn site() -> Site {
         gbar: 20.0,
         temperature: 1e-3,
         dlnt_dy: 35.0,
+        diffusivity: 3e-7,
         d_small: 0.002,
         d_large: 0.004,
         r1: 0.001,

@@ -60,6 +60,13 @@ pub(crate) fn discretise(
             effect: e.name().to_string(),
         });
     }
+    if flow.diffusivity.is_none()
+        && let Some(e) = model.effects().iter().find(|e| e.needs_diffusivity())
+    {
+        return Err(SolveError::MissingDiffusivity {
+            effect: e.name().to_string(),
+        });
+    }
     if opts.cells_per_bin == 0 {
         return Err(invalid("cells_per_bin", 0.0, ">= 1"));
     }
@@ -144,6 +151,7 @@ pub(crate) fn flow_sites(
                 gbar,
                 temperature,
                 dlnt_dy,
+                diffusivity: flow.diffusivity_at(y).unwrap_or(f64::NAN),
                 d_small: mix.d_small,
                 d_large: mix.d_large,
                 r1,

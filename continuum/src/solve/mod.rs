@@ -70,6 +70,9 @@ pub struct FlowHistory {
     pub gamma_dot: Vec<Vec<f64>>,
     /// Granular temperature `[time][bin]` (m^2/s^2), when measured.
     pub temperature: Option<Vec<Vec<f64>>>,
+    /// Measured diffusivity `[time][bin]` (m^2/s), when measured (`measured_diffusion`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diffusivity: Option<Vec<Vec<f64>>>,
     /// Piecewise-constant pieces per interval between history times (>= 1, default 4).
     pub pieces: usize,
 }
@@ -100,6 +103,10 @@ impl FlowHistory {
             temperature: match (&self.temperature, &base.temperature) {
                 (Some(tt), _) => Some(mix(tt)),
                 (None, t0) => t0.clone(),
+            },
+            diffusivity: match (&self.diffusivity, &base.diffusivity) {
+                (Some(dd), _) => Some(mix(dd)),
+                (None, d0) => d0.clone(),
             },
         }
     }
@@ -156,6 +163,9 @@ impl FlowHistory {
         check("gamma_dot", &self.gamma_dot)?;
         if let Some(t) = &self.temperature {
             check("temperature", t)?;
+        }
+        if let Some(d) = &self.diffusivity {
+            check("diffusivity", d)?;
         }
         Ok(())
     }
@@ -338,6 +348,14 @@ pub enum SolveError {
         "effect `{effect}` needs a granular-temperature profile (column T), the flow profile has none"
     )]
     MissingTemperature {
+        /// The effect that needs it.
+        effect: String,
+    },
+    /// The model needs a measured diffusivity profile the flow profile lacks.
+    #[error(
+        "effect `{effect}` needs a measured diffusivity profile (dataset column D_msd), the flow          profile has none"
+    )]
+    MissingDiffusivity {
         /// The effect that needs it.
         effect: String,
     },

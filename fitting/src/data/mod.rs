@@ -103,7 +103,8 @@ impl Row {
 ///   [m/s, positive downward, as `w`].
 /// - `D_msd`: diffusivity from the mean-square displacement normal to the base [m^2/s],
 ///   `>= 0`.
-pub const EXTRA_COLUMNS: [&str; 8] = [
+/// - `p_err`: standard error of `p` [Pa] (the error model of `c`), `>= 0`.
+pub const EXTRA_COLUMNS: [&str; 9] = [
     "boundary",
     "c_err_rep",
     "p",
@@ -112,6 +113,7 @@ pub const EXTRA_COLUMNS: [&str; 8] = [
     "w_s_err",
     "D_msd",
     "D_msd_err",
+    "p_err",
 ];
 
 /// A dataset: the mixture, the flow depth and the profile rows.
@@ -191,7 +193,7 @@ pub enum DataError {
     /// The CSV header has a column that is not known.
     #[error(
         "{path}, line 1: unknown column `{column}` (known: t, y, c, c_err, gamma_dot, T, vx, phi, \
-         boundary, c_err_rep, p, I, w_s, D_msd)"
+         boundary, c_err_rep, p, I, w_s, w_s_err, D_msd, D_msd_err, p_err)"
     )]
     UnknownColumn {
         /// The file.
@@ -293,7 +295,7 @@ struct TomlFile {
 
 /// The unit of every profile column (`"1"`: dimensionless), as the optional `[units]` table
 /// of `dataset.toml` states them.
-pub const COLUMN_UNITS: [(&str, &str); 16] = [
+pub const COLUMN_UNITS: [(&str, &str); 17] = [
     ("t", "s"),
     ("y", "m"),
     ("c", "1"),
@@ -310,6 +312,7 @@ pub const COLUMN_UNITS: [(&str, &str); 16] = [
     ("w_s_err", "m/s"),
     ("D_msd", "m^2/s"),
     ("D_msd_err", "m^2/s"),
+    ("p_err", "Pa"),
 ];
 
 /// The unit of the profile column `column` ([`COLUMN_UNITS`]).

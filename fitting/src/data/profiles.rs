@@ -58,6 +58,45 @@ impl Profiles {
         }
     }
 
+    /// The measured diffusivity `[time][bin]` (column `D_msd`, m^2/s) as the flow the model
+    /// sees it: every value floored at `1e-3` of the column's largest (the solver needs a
+    /// positive diffusivity; a bin with too few tracked particles to measure it, or one at
+    /// rest, then mixes negligibly, as measured). `None` without the column or when it has no
+    /// positive value.
+    pub fn diffusivity_t(&self) -> Option<Vec<Vec<f64>>> {
+        let d = self.extra.get("D_msd")?;
+        let max = d
+            .iter()
+            .flatten()
+            .filter(|v| v.is_finite())
+            .fold(0.0f64, |a, &b| a.max(b));
+        if max <= 0.0 {
+            return None;
+        }
+        let floor = 1e-3 * max;
+        Some(
+            d.iter()
+                .map(|r| {
+                    r.iter()
+                        .map(|&v| if v.is_finite() { v.max(floor) } else { floor })
+                        .collect()
+                })
+                .collect(),
+        )
+    }
+
+    /// The time mean per bin of [`Profiles::diffusivity_t`] (m^2/s): the diffusivity of the
+    /// time-mean flow.
+    pub fn diffusivity(&self) -> Option<Vec<f64>> {
+        let d = self.diffusivity_t()?;
+        let nt = d.len() as f64;
+        Some(
+            (0..self.n_bins())
+                .map(|k| d.iter().map(|r| r[k]).sum::<f64>() / nt)
+                .collect(),
+        )
+    }
+
     /// Whether the measured shear rate (or temperature) changes with time anywhere.
     pub fn flow_varies_in_time(&self) -> bool {
         let varies = |v: &[Vec<f64>]| {

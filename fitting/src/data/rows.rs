@@ -175,7 +175,7 @@ pub(super) fn check_row(row: &Row, height: f64, path: &Path, line: u64) -> Resul
         let ok = match col {
             "boundary" => (0.0..=1.0).contains(&v),
             "c_err_rep" => v > 0.0,
-            "p" | "I" | "D_msd" | "w_s_err" | "D_msd_err" => v >= 0.0,
+            "p" | "I" | "D_msd" | "w_s_err" | "D_msd_err" | "p_err" => v >= 0.0,
             _ => true,
         };
         if !ok {

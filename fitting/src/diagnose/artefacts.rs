@@ -83,6 +83,7 @@ pub(super) fn separating_measurement(
         y: profiles.y.clone(),
         gamma_dot: profiles.gamma_dot.clone(),
         temperature: profiles.temperature.clone(),
+        diffusivity: None,
     };
     let mixture = continuum::Mixture {
         d_small: dataset.d_small,

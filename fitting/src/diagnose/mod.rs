@@ -345,6 +345,14 @@ pub fn diagnose_fitted(
             ));
             continue;
         }
+        if effect.needs_diffusivity() && profiles.diffusivity().is_none() {
+            skipped.push((
+                name,
+                "needs a measured diffusivity profile (column D_msd), which the dataset lacks"
+                    .into(),
+            ));
+            continue;
+        }
         let explanation = effect.explanation().to_string();
         match model.clone().with_effect(effect) {
             Ok(m) => tries.push((name, m, explanation)),

@@ -435,6 +435,7 @@ mod tests {
             gbar: 20.0,
             temperature: f64::NAN,
             dlnt_dy: 0.0,
+            diffusivity: f64::NAN,
             d_small: 0.002,
             d_large: 0.004,
             r1: 0.001,
