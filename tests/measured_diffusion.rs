@@ -73,7 +73,7 @@ fn measured_diffusion_is_recovered_and_suggested() {
     within(&fit, "beta", truth[0]);
     within(&fit, "k_M", truth[1]);
     let opts = DiagnoseOptions {
-        library: Library::literature(),
+        library: Library::literature_measured(),
         ..DiagnoseOptions::default()
     };
     let dg = diagnose(&ds, &Model::linear(), &opts).unwrap();
@@ -120,7 +120,7 @@ fn without_d_msd_the_fit_says_so_and_the_diagnosis_skips_it() {
         "{e}"
     );
     let opts = DiagnoseOptions {
-        library: Library::literature(),
+        library: Library::literature_measured(),
         ..DiagnoseOptions::default()
     };
     let dg = diagnose(&ds, &Model::linear(), &opts).unwrap();

@@ -564,16 +564,17 @@ pub fn library_effect_names() -> &'static [&'static str] {
 /// Effects from the literature that are available by name but not in the default candidate
 /// set of the diagnosis (they overlap with combinations of the standard ones): `fan_schlick`
 /// (Fan et al. 2014, Schlick et al. 2015), `pressure_scaling` (Trewhela, Ancey & Gray
-/// 2021), `jones_quadratic` (Jones et al. 2018) and `measured_diffusion` (the diffusivity of
-/// the particles' mean-square displacements, as Fan et al. 2014 measure it; needs a measured
-/// diffusivity profile).
+/// 2021) and `jones_quadratic` (Jones et al. 2018).
 pub fn literature_effect_names() -> &'static [&'static str] {
-    &[
-        "fan_schlick",
-        "pressure_scaling",
-        "jones_quadratic",
-        "measured_diffusion",
-    ]
+    &["fan_schlick", "pressure_scaling", "jones_quadratic"]
+}
+
+/// Effects available by name that take a quantity of the flow from the data's direct
+/// measurements instead of a closure: `measured_diffusion` (`D = k_M D_msd`, the
+/// diffusivity of the particles' mean-square displacements, as Fan et al. 2014 measure it;
+/// needs [`FlowProfile::diffusivity`]).
+pub fn measured_effect_names() -> &'static [&'static str] {
+    &["measured_diffusion"]
 }
 
 /// A library effect by name, `None` for an unknown name.

@@ -52,7 +52,8 @@ pub struct MeasurementArgs {
     #[arg(long)]
     pub layering: bool,
     /// Candidate library: the standard effects, or with the literature's forms
-    /// (fan_schlick, pressure_scaling).
+    /// (fan_schlick, pressure_scaling, jones_quadratic, and measured_diffusion where the
+    /// dataset has D_msd).
     #[arg(long, value_enum, default_value = "standard")]
     pub library: LibraryArg,
 }
@@ -82,7 +83,7 @@ pub enum BoundaryArg {
 pub enum LibraryArg {
     /// The standard library.
     Standard,
-    /// With fan_schlick and pressure_scaling.
+    /// With fan_schlick, pressure_scaling, jones_quadratic and measured_diffusion.
     Literature,
 }
 
@@ -108,7 +109,7 @@ impl MeasurementArgs {
     pub fn library(&self) -> Library {
         match self.library {
             LibraryArg::Standard => Library::standard(),
-            LibraryArg::Literature => Library::literature(),
+            LibraryArg::Literature => Library::literature_measured(),
         }
     }
 }

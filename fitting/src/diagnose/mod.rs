@@ -79,6 +79,22 @@ impl Library {
         lib
     }
 
+    /// [`Library::literature`] plus the effects that take a flow quantity from the data's
+    /// direct measurements ([`continuum::measured_effect_names`]: `measured_diffusion`, from
+    /// the column `D_msd`). The diagnosis tries them where the dataset has the column and
+    /// lists them as skipped where it has not. The `--library literature` of `segflow fit`
+    /// and `segflow diagnose`.
+    pub fn literature_measured() -> Library {
+        let mut lib = Library::literature();
+        for &name in continuum::measured_effect_names() {
+            let f: EffectFactory = Arc::new(move || {
+                continuum::library_effect(name).expect("measured name resolves to its effect")
+            });
+            lib.entries.push((name.to_string(), f));
+        }
+        lib
+    }
+
     /// An empty library.
     pub fn empty() -> Library {
         Library {
