@@ -54,3 +54,14 @@ pub(super) fn correlated_errors(
         },
     )
 }
+
+/// The median interval between consecutive snapshot times [s] (0 with fewer than two): the
+/// sample spacing of the correlated error model.
+pub(super) fn median_interval(times: &[f64]) -> f64 {
+    if times.len() < 2 {
+        return 0.0;
+    }
+    let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    dts.sort_by(f64::total_cmp);
+    dts[dts.len() / 2]
+}

@@ -68,7 +68,7 @@ mod errors;
 mod layer;
 pub mod stress;
 pub use direct::DirectColumns;
-use errors::correlated_errors;
+use errors::{correlated_errors, median_interval};
 use layer::small_radius;
 pub use layer::{LayerGeometry, frame_surface, in_boundary_layer, layer_geometry, windows};
 
@@ -444,13 +444,7 @@ pub fn dataset_from_snapshots(
         };
         averaged.push(average_blocks(&blocks)?);
     }
-    let interval = if times.len() >= 2 {
-        let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-        dts.sort_by(f64::total_cmp);
-        dts[dts.len() / 2]
-    } else {
-        0.0
-    };
+    let interval = median_interval(&times);
     let (corr_err, corr_model) = if correlated {
         let (e, m) = correlated_errors(&series, &ranges, interval);
         (Some(e), Some(m))

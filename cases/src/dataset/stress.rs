@@ -358,13 +358,7 @@ pub fn add_pressure(
         })
         .collect();
     let err: Option<Vec<Vec<f64>>> = if conv.correlated.is_some() {
-        let interval = if times.len() >= 2 {
-            let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-            dts.sort_by(f64::total_cmp);
-            dts[dts.len() / 2]
-        } else {
-            0.0
-        };
+        let interval = super::errors::median_interval(&times);
         Some(super::correlated_errors(&series, &ranges, interval).0)
     } else if ranges.iter().all(|r| r.len() >= 2) {
         Some(
