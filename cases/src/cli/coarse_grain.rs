@@ -15,6 +15,11 @@ use dem::fields::{Axis, Kernel, ProfileSpec, Snapshot};
 use dem::io::dump::{ImportOptions, ReadOptions, read_series_with};
 use std::path::PathBuf;
 
+/// Parses `TYPE=KG_PER_M3` of `--density`.
+fn parse_density(s: &str) -> Result<(u32, f64), String> {
+    dump_import::parse_type_value(s, "density", "kg/m^3", "1=2500")
+}
+
 /// Arguments of `segflow coarse-grain`.
 #[derive(Debug, Args)]
 #[command(after_help = "\
@@ -158,7 +163,7 @@ pub struct CoarseGrainArgs {
     pub stress_columns: Vec<String>,
     /// Particle density per atom type, `TYPE=KG_PER_M3`, comma-separated or repeated, for the
     /// inertial number `I = gamma_dot d_mix / sqrt(p / rho)` (with the stress columns).
-    #[arg(long, value_name = "TYPE=KG_PER_M3", value_delimiter = ',', value_parser = stress::parse_density)]
+    #[arg(long, value_name = "TYPE=KG_PER_M3", value_delimiter = ',', value_parser = parse_density)]
     pub density: Vec<(u32, f64)>,
     /// Print one JSON document instead of a table.
     #[arg(long)]

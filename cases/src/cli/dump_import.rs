@@ -9,27 +9,42 @@ use dem::io::dump::DumpFrame;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Parses one `TYPE=RADIUS` pair of `--radius-of-type` (type from 1, radius [m] finite > 0).
-pub(crate) fn parse_radius_of_type(s: &str) -> Result<(u32, f64), String> {
-    let (t, r) = s
-        .split_once('=')
-        .ok_or_else(|| format!("`{s}`: expected TYPE=RADIUS, e.g. 1=0.0005"))?;
+/// Parses one `TYPE=VALUE` pair of a per-atom-type option: the type a whole number from 1,
+/// the value finite and > 0 (`what` names it in the messages, `unit` its unit, `example` a
+/// valid pair).
+pub(crate) fn parse_type_value(
+    s: &str,
+    what: &str,
+    unit: &str,
+    example: &str,
+) -> Result<(u32, f64), String> {
+    let (t, v) = s.split_once('=').ok_or_else(|| {
+        format!(
+            "`{s}`: expected TYPE={}, e.g. {example}",
+            what.to_uppercase()
+        )
+    })?;
     let t: u32 = t
         .trim()
         .parse()
         .ok()
         .filter(|&t| t >= 1)
         .ok_or_else(|| format!("`{s}`: type `{t}` is not an integer >= 1"))?;
-    let r: f64 = r
+    let v: f64 = v
         .trim()
         .parse()
-        .map_err(|_| format!("`{s}`: radius `{r}` is not a number"))?;
-    if !(r > 0.0 && r.is_finite()) {
+        .map_err(|_| format!("`{s}`: {what} `{v}` is not a number"))?;
+    if !(v > 0.0 && v.is_finite()) {
         return Err(format!(
-            "`{s}`: radius {r} is out of range (allowed: > 0 m)"
+            "`{s}`: {what} {v} is out of range (allowed: > 0 {unit})"
         ));
     }
-    Ok((t, r))
+    Ok((t, v))
+}
+
+/// Parses one `TYPE=RADIUS` pair of `--radius-of-type` (type from 1, radius [m] finite > 0).
+pub(crate) fn parse_radius_of_type(s: &str) -> Result<(u32, f64), String> {
+    parse_type_value(s, "radius", "m", "1=0.0005")
 }
 
 /// Checks that every frame has the position axis `axis` (0 = x, 1 = y, 2 = z), which

@@ -431,30 +431,6 @@ pub fn add_pressure(
     out
 }
 
-/// Parses `TYPE=KG_PER_M3` of `--density`.
-pub fn parse_density(s: &str) -> Result<(u32, f64), String> {
-    let (t, v) = s
-        .split_once('=')
-        .ok_or_else(|| format!("`{s}`: expected TYPE=KG_PER_M3 (for example 1=2500)"))?;
-    let t: u32 = t
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{s}`: the type `{t}` is not a whole number"))?;
-    if t == 0 {
-        return Err(format!("`{s}`: atom types start at 1"));
-    }
-    let v: f64 = v
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{s}`: the density `{v}` is not a number"))?;
-    if !(v > 0.0 && v.is_finite()) {
-        return Err(format!(
-            "`{s}`: density {v} is out of range (allowed: > 0 kg/m^3)"
-        ));
-    }
-    Ok((t, v))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
