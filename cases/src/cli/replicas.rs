@@ -80,7 +80,7 @@ pub(crate) fn check_same_case(paths: &[&std::path::Path], sets: &[Dataset]) -> a
 
 /// Onsets of one realisation, like for like: the DEM's `t_95` of IS (from the dataset's
 /// provenance, written by `segflow coarse-grain`), the consensus model's from the 1D solver
-/// on the same bins and initial profile (`chute::analyse::model_onset`), and the closed-form
+/// on the same bins and initial profile (`chute::onset::model_onset`), and the closed-form
 /// `t_S` of the consensus fit.
 #[derive(Debug, Clone, serde::Serialize)]
 pub(crate) struct Onsets {
@@ -92,8 +92,8 @@ pub(crate) struct Onsets {
     model_error: Option<String>,
     t_s: Option<f64>,
     t_s_ci95: Option<[f64; 2]>,
-    /// The same on the bins and times the fit compared (`chute::analyse::compared_onsets`).
-    compared: crate::chute::analyse::ComparedOnsets,
+    /// The same on the bins and times the fit compared (`chute::onset::compared_onsets`).
+    compared: crate::chute::onset::ComparedOnsets,
 }
 
 fn onsets(
@@ -122,7 +122,7 @@ fn onsets(
                 g_normal: 0.0,
             };
             let t_end = d.rows.iter().map(|r| r.t).fold(0.0, f64::max);
-            let m = crate::chute::analyse::model_onset(
+            let m = crate::chute::onset::model_onset(
                 d,
                 &model,
                 &f.values(),
@@ -140,13 +140,13 @@ fn onsets(
                 t_s: f.predictions.t_S.value,
                 t_s_ci95: f.predictions.t_S.ci95,
                 compared: d.profiles().map_or(
-                    crate::chute::analyse::ComparedOnsets {
+                    crate::chute::onset::ComparedOnsets {
                         dem: None,
                         model: None,
                         bins: 0,
                         times: 0,
                     },
-                    |p| crate::chute::analyse::compared_onsets(&p, f, true, d.c_mean),
+                    |p| crate::chute::onset::compared_onsets(&p, f, true, d.c_mean),
                 ),
             }
         })

@@ -16,9 +16,8 @@
 //! 4. The DEM's own onset from IS, RSD and 1 - M_L.
 
 use super::binning::{Binning, Sample};
-use super::onset::{Onset, onset_time};
+use super::onset::{ComparedOnsets, Onset, compared_onsets, model_onset, onset_time};
 use continuum::Model;
-use fitting::problem::Forward;
 use fitting::{AutoDiagnosis, DiagnoseOptions};
 use serde::Serialize;
 
@@ -233,104 +232,6 @@ pub fn dem_onsets(samples: &[Sample]) -> DemOnsets {
         rsd: of(|s| s.rsd),
         one_minus_lacey: of(|s| s.one_minus_lacey),
     }
-}
-
-/// IS of bin values `c` for the binning's tracer.
-fn index_of(c: &[f64], tracer_small: bool, tracer_mean: f64) -> f64 {
-    let tr: Vec<f64> = if tracer_small {
-        c.to_vec()
-    } else {
-        c.iter().map(|v| 1.0 - v).collect()
-    };
-    dem::fields::measures::intensity_of_segregation(&tr, tracer_mean).unwrap_or(f64::NAN)
-}
-
-/// The onsets of the DEM and of a fitted model on the bins and times the fit compared.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ComparedOnsets {
-    /// The DEM's `t_95` of IS from the dataset's profiles (window means).
-    pub dem: Option<Onset>,
-    /// The model's, from its fitted values at the same bins and times.
-    pub model: Option<Onset>,
-    /// Bins compared.
-    pub bins: usize,
-    /// Profile times (the initial one included).
-    pub times: usize,
-}
-
-/// Onsets like for like on what the fit compared: IS about the dataset's mean tracer
-/// fraction over the fit's observed bins (boundary layers left out), at the profile times
-/// (the initial profile, where model and data coincide, first), for the DEM's profiles and
-/// for the fitted model's values (with its measurement terms). Where boundary layers are left
-/// out of the fit, the model says nothing about them, so an onset over every bin compares it
-/// partly with what it was not fitted to; this is the comparison on equal terms.
-pub fn compared_onsets(
-    profiles: &fitting::Profiles,
-    fit: &fitting::Fit,
-    tracer_small: bool,
-    tracer_mean: f64,
-) -> ComparedOnsets {
-    let bins = &fit.observed_bins;
-    let pick = |c: &[f64]| -> Vec<f64> { bins.iter().map(|&k| c[k]).collect() };
-    let mut t = vec![profiles.times[0]];
-    let c0 = index_of(&pick(&profiles.c[0]), tracer_small, tracer_mean);
-    let (mut dem, mut model) = (vec![c0], vec![c0]);
-    for (i, row) in fit.model.iter().enumerate() {
-        t.push(profiles.times[i + 1]);
-        dem.push(index_of(
-            &pick(&profiles.c[i + 1]),
-            tracer_small,
-            tracer_mean,
-        ));
-        model.push(index_of(row, tracer_small, tracer_mean));
-    }
-    ComparedOnsets {
-        dem: onset_time(&t, &dem).ok(),
-        model: onset_time(&t, &model).ok(),
-        bins: bins.len(),
-        times: t.len(),
-    }
-}
-
-/// Onset of the model's IS(t) from the 1D solver, on the dataset's bins and initial profile.
-pub fn model_onset(
-    dataset: &fitting::Dataset,
-    model: &Model,
-    params: &[f64],
-    binning: &Binning,
-    t_end: f64,
-    measurement: &fitting::Measurement,
-) -> Result<Onset, AnalysisError> {
-    let profiles = dataset.profiles()?;
-    let meas = fitting::Measurement {
-        boundary: fitting::BoundaryUse::Include,
-        layering: false,
-        ..*measurement
-    };
-    let mut fw = fitting::ContinuumForward::with_measurement(
-        model.clone(),
-        dataset,
-        &profiles,
-        continuum::SolverOptions::default(),
-        &meas,
-    );
-    let params = &params[..model.param_specs().len().min(params.len())];
-    let n = 200;
-    fw.times = (1..=n).map(|k| t_end * k as f64 / n as f64).collect();
-    let out = fw.evaluate(params).map_err(AnalysisError::Solve)?;
-    let mut t = vec![0.0];
-    t.extend(fw.times.iter().copied());
-    let mut is = vec![index_of(
-        &profiles.c[0],
-        binning.tracer_small,
-        binning.tracer_mean,
-    )];
-    is.extend(
-        out.c
-            .iter()
-            .map(|c| index_of(c, binning.tracer_small, binning.tracer_mean)),
-    );
-    onset_time(&t, &is).map_err(|e| AnalysisError::Solve(e.to_string()))
 }
 
 /// Mean shear rate and velocity after spin-up: the samples after the first third of the run
