@@ -83,15 +83,27 @@ fn set(text: &str, key: &str, value: &str) -> String {
 
 #[test]
 fn reduced_case_conserves_mass_and_sorts_by_size() {
-    let case = parse_case(REDUCED, Path::new("reduced.toml")).unwrap();
+    // (b) of the length sweep: a periodic-chute fit (Table 7's beta and alpha) for the 2D solver
     let dir = tempfile::tempdir().unwrap();
+    let fit = dir.path().join("fit.json");
+    std::fs::write(
+        &fit,
+        r#"{"effects": ["asymmetric"], "k_D": 0.04,
+            "params": {"beta": {"value": 2.0}, "alpha": {"value": 2.1}}}"#,
+    )
+    .unwrap();
+    let text = format!(
+        "{REDUCED}\n[compare]\nmodel = {:?}\n",
+        fit.display().to_string()
+    );
+    let case = parse_case(&text, Path::new("reduced.toml")).unwrap();
     let opts = RunOptions {
         out: dir.path().join("out"),
         mode: Mode::Fresh,
         progress: false,
         stop_after: None,
     };
-    let o = framework::run::<FiniteChute>(&case, REDUCED, &opts).unwrap();
+    let o = framework::run::<FiniteChute>(&case, &text, &opts).unwrap();
     let s = o.summary.expect("the run finishes");
     assert!(
         s.mass_balance_ok,
@@ -123,6 +135,11 @@ fn reduced_case_conserves_mass_and_sorts_by_size() {
         .as_ref()
         .expect("a layer crossed the mid-chute slice");
     assert!(p.u_avg > 0.0 && p.layer_height > 0.0);
+    let l2d = s
+        .l_crit_2d
+        .unwrap_or_else(|| panic!("2D solver: {:?}", s.l_crit_2d_note));
+    assert!(l2d.is_finite() && l2d > 0.0, "{l2d}");
+    assert_eq!(s.l_crit_2d_note.as_deref(), Some("asymmetric"));
     assert!(o.dir.join("profile.csv").exists() && o.dir.join("xc.csv").exists());
     assert!(!s.ks.is_empty());
 }
@@ -160,5 +177,13 @@ fn bad_geometry_is_refused_naming_the_field() {
     assert!(
         e.contains("reduced.toml:"),
         "the error names file and line: {e}"
+    );
+    let no_fit = format!("{REDUCED}\n[compare]\nmodel = \"no_such_fit.json\"\n");
+    let e = parse_case(&no_fit, p).unwrap_err().to_string();
+    assert!(
+        e.contains("`compare.model`")
+            && e.contains("no_such_fit.json")
+            && e.contains("reduced.toml:"),
+        "{e}"
     );
 }

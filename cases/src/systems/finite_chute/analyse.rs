@@ -134,6 +134,13 @@ pub struct Summary {
     /// Eq. 4.9, `L_crit = U_avg t_S`, with Table 7's beta and alpha and the measured shear
     /// rate and U_avg [m].
     pub l_crit_eq49: Option<f64>,
+    /// (b): the 2D steady solver's L_crit with the periodic-chute fit of `compare.model` on
+    /// the same measured flow [m] (`None` without `compare.model`).
+    #[serde(default)]
+    pub l_crit_2d: Option<f64>,
+    /// Its model (effects) and, where the solver could not run, why.
+    #[serde(default)]
+    pub l_crit_2d_note: Option<String>,
     /// The segregation time of eq. 4.8 with the measured shear rate [s].
     pub t_s: Option<f64>,
     /// Small-species volume fraction `c` and `dbar` used in eq. 4.9.
@@ -559,6 +566,29 @@ pub fn analyse(
     let v = |s: usize| case.species[s].count as f64 * case.species[s].diameter.powi(3);
     let c = v(small) / (0..ns).map(v).sum::<f64>();
     let dbar = case.species[small].diameter / case.species[big].diameter;
+    let (b2d, note2d) = match (&case.periodic_fit, &prof) {
+        (Some(fit), Some((rows, p))) => {
+            let flow = super::periodic_fit::MeasuredFlow {
+                height: p.layer_height,
+                shear_rate: p.shear_rate,
+                velocity: rows
+                    .iter()
+                    .filter(|r| r.0 <= p.layer_height)
+                    .map(|r| (r.0, r.2))
+                    .collect(),
+            };
+            let d = (case.species[small].diameter, case.species[big].diameter);
+            match fit.critical_length(d.0, d.1, c, &flow) {
+                Ok(l) => (Some(l), Some(fit.label())),
+                Err(e) => (None, Some(format!("{}: {e}", fit.label()))),
+            }
+        }
+        (Some(fit), None) => (
+            None,
+            Some(format!("{}: no mid-chute velocity profile", fit.label())),
+        ),
+        (None, _) => (None, None),
+    };
     let profile = prof.map(|p| p.1);
     let theory = profile.as_ref().and_then(|p| {
         let th = continuum::theory::ChuteTheory {
@@ -585,6 +615,8 @@ pub fn analyse(
         xc_max: (!xc_max.is_empty()).then(|| mean_std(&xc_max).0),
         ks,
         l_crit_eq49: theory.map(|t| t.1),
+        l_crit_2d: b2d,
+        l_crit_2d_note: note2d,
         t_s: theory.map(|t| t.0),
         c_dbar: (c, dbar),
         end_times: recs.iter().filter_map(|r| r.last_t).collect(),
@@ -641,6 +673,19 @@ pub fn summary_text(s: &Summary) -> String {
             "  eq. 4.9 (Table 7 beta, alpha; c = {:.4}, dbar = {:.4}; measured shear, U_avg): t_S = {ts:.3} s, L_crit = {l:.3} m (source: {SOURCE_L_CRIT_THEORY} m)",
             s.c_dbar.0, s.c_dbar.1
         );
+    }
+    match (s.l_crit_2d, &s.l_crit_2d_note) {
+        (Some(l), Some(m)) => {
+            let _ = writeln!(
+                t,
+                "  2D steady solver (periodic-chute fit: {m}; same c, dbar, measured H, shear and u(n)): L_crit = {l:.3} m (IS at {:.0} % of developed)",
+                100.0 * super::periodic_fit::FRACTION
+            );
+        }
+        (None, Some(m)) => {
+            let _ = writeln!(t, "  2D steady solver: not run ({m})");
+        }
+        _ => {}
     }
     for k in &s.ks {
         let _ = writeln!(t, "  K-S {}: k = {:.3}, p = {:.3}", k.what, k.k, k.p);

@@ -113,6 +113,7 @@ struct RawOutput {
 #[serde(deny_unknown_fields)]
 struct RawCompare {
     measured: Option<Spanned<String>>,
+    model: Option<Spanned<String>>,
 }
 
 /// One species of the resolved case.
@@ -196,6 +197,9 @@ pub struct FiniteChuteCase {
     pub vtk_interval: f64,
     /// Measured mass-fraction CSV to compare with (relative to the case file).
     pub measured: Option<std::path::PathBuf>,
+    /// A model fitted to a periodic chute of the same mixture (`compare.model`, a
+    /// `fit.json`): the 2D steady solver's L_crit beside eq. 4.9's.
+    pub periodic_fit: Option<super::periodic_fit::PeriodicFit>,
 }
 
 impl FiniteChuteCase {
@@ -456,14 +460,28 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
             " s",
         )
     })?;
-    let measured = raw.compare.measured.as_ref().map(|m| {
+    let beside = |m: &Spanned<String>| {
         let p = Path::new(m.get_ref());
         if p.is_absolute() {
             p.to_path_buf()
         } else {
             path.parent().unwrap_or(Path::new(".")).join(p)
         }
-    });
+    };
+    let measured = raw.compare.measured.as_ref().map(beside);
+    let periodic_fit = match &raw.compare.model {
+        Some(m) => Some(
+            super::periodic_fit::PeriodicFit::load(&beside(m)).map_err(|e| {
+                f.err(
+                    Some(m.span()),
+                    "compare.model",
+                    format!("\"{}\"", m.get_ref()),
+                    &format!("the fit.json of a periodic-chute fit (`segflow fit --out DIR`): {e}"),
+                )
+            })?,
+        ),
+        None => None,
+    };
     let case = FiniteChuteCase {
         name,
         seed,
@@ -497,6 +515,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
         slice_width,
         vtk_interval,
         measured,
+        periodic_fit,
     };
     // geometry
     let d_max = case.d_max();

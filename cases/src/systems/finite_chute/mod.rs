@@ -13,6 +13,7 @@
 pub mod analyse;
 pub mod build;
 pub mod case;
+pub mod periodic_fit;
 pub mod record;
 pub mod sweep;
 pub mod tune;

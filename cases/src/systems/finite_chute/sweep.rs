@@ -35,6 +35,9 @@ pub struct SweepResult {
     pub l_crit_std: Option<f64>,
     /// Eq. 4.9 with the shear rate and U_avg measured in the DEM, per length [m].
     pub l_crit_eq49: Vec<Option<f64>>,
+    /// (b): the 2D steady solver with the periodic-chute fit, per length [m].
+    #[serde(default)]
+    pub l_crit_2d: Vec<Option<f64>>,
 }
 
 /// L_crit of one peak-height curve `P(L)` (lengths ascending); see the module doc.
@@ -109,6 +112,7 @@ pub fn analyse_lengths(points: &[(f64, &Summary)]) -> Option<SweepResult> {
         l_crit_replicas,
         l_crit_std,
         l_crit_eq49: pts.iter().map(|p| p.1.l_crit_eq49).collect(),
+        l_crit_2d: pts.iter().map(|p| p.1.l_crit_2d).collect(),
     })
 }
 
@@ -118,7 +122,13 @@ pub fn sweep_text(r: &SweepResult) -> String {
     for s in &r.species {
         let _ = write!(t, " {s:>16}");
     }
-    t.push_str("   eq.4.9 L_crit [m]\n");
+    let with_2d = r.l_crit_2d.iter().any(Option::is_some);
+    t.push_str("   eq.4.9 L_crit [m]");
+    t.push_str(if with_2d {
+        "   2D solver L_crit [m]\n"
+    } else {
+        "\n"
+    });
     for (k, l) in r.lengths.iter().enumerate() {
         let _ = write!(t, "  {l:5.2}");
         for s in 0..r.species.len() {
@@ -128,12 +138,12 @@ pub fn sweep_text(r: &SweepResult) -> String {
                 r.peak_height[k][s], r.peak_height_std[k][s]
             );
         }
-        match r.l_crit_eq49[k] {
-            Some(x) => {
-                let _ = writeln!(t, "   {x:.3}");
-            }
-            None => t.push_str("   -\n"),
+        let cell = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.3}"));
+        let _ = write!(t, "   {:>17}", cell(r.l_crit_eq49[k]));
+        if with_2d {
+            let _ = write!(t, "   {:>21}", cell(r.l_crit_2d.get(k).copied().flatten()));
         }
+        t.push('\n');
     }
     match r.l_crit {
         Some(l) => {

@@ -359,6 +359,8 @@ mod tests {
             xc_max: None,
             ks: vec![],
             l_crit_eq49: None,
+            l_crit_2d: None,
+            l_crit_2d_note: None,
             t_s: None,
             c_dbar: (1.0, 1.0),
             end_times: vec![],
