@@ -150,3 +150,26 @@ pub fn run(args: CaseArgs) -> anyhow::Result<()> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every case file shipped in `cases/cases/` (embedded or not) parses and validates with
+    /// the system its header names, so a documented command never starts on a broken file.
+    #[test]
+    fn every_shipped_case_file_checks() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+        let mut n = 0;
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().and_then(|x| x.to_str()) != Some("toml") {
+                continue;
+            }
+            let text = std::fs::read_to_string(&p).unwrap();
+            check(&text, &p).unwrap_or_else(|e| panic!("{}: {e:#}", p.display()));
+            n += 1;
+        }
+        assert!(n >= 10, "{n} case files in {}", dir.display());
+    }
+}
