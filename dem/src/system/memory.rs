@@ -14,7 +14,9 @@ use serde::Serialize;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub struct MemoryUse {
     /// Particle state (positions, velocities, spins, forces, torques, radii, masses, ids,
-    /// materials, species, kinds, reference positions, image counters).
+    /// materials, species, kinds, reference positions, image counters), with the packed
+    /// records the force passes read (position and radius; velocity, spin, inverse contact
+    /// mass and material; force and torque).
     pub particles: usize,
     /// The Verlet pair list (`i`, `j`, image shift, row starts) and the displacement
     /// reference positions that decide its rebuild.
@@ -68,7 +70,8 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             + cap(&p.species)
             + cap(&p.kind)
             + cap(&p.reference_position)
-            + cap(&p.image);
+            + cap(&p.image)
+            + self.packed.heap_bytes();
         let l = &self.list;
         let neighbour_list =
             cap(&l.i) + cap(&l.j) + cap(&l.shift) + cap(&l.row_start) + cap(&self.ref_pos);

@@ -2,6 +2,7 @@
 //! `reorder_interval` builds), the cell grid and the Verlet list with histories carried over.
 
 use super::System;
+use super::remove::plane_rows;
 use crate::contact::{NormalForce, RollingResistance};
 use crate::detection::grid::Grid;
 use crate::detection::verlet::{self, Partition};
@@ -42,23 +43,9 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
                 self.p.permute(&perm);
                 let np = self.planes.len();
                 if np > 0 {
-                    self.plane_spring = perm
-                        .iter()
-                        .flat_map(|&o| {
-                            self.plane_spring[o as usize * np..(o as usize + 1) * np]
-                                .iter()
-                                .copied()
-                        })
-                        .collect();
+                    self.plane_spring = plane_rows(&self.plane_spring, &perm, np);
                     if !self.plane_plastic.is_empty() {
-                        self.plane_plastic = perm
-                            .iter()
-                            .flat_map(|&o| {
-                                self.plane_plastic[o as usize * np..(o as usize + 1) * np]
-                                    .iter()
-                                    .copied()
-                            })
-                            .collect();
+                        self.plane_plastic = plane_rows(&self.plane_plastic, &perm, np);
                     }
                 }
                 if !self.meshes.is_empty() {

@@ -135,8 +135,12 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
 }
 
 /// The rows (`np` entries per particle) of the `kept` particles, in order.
-fn plane_rows<T: Copy>(v: &[T], kept: &[u32], np: usize) -> Vec<T> {
-    kept.iter()
-        .flat_map(|&o| v[o as usize * np..(o as usize + 1) * np].iter().copied())
-        .collect()
+pub(crate) fn plane_rows<T: Copy>(v: &[T], kept: &[u32], np: usize) -> Vec<T> {
+    // allocated at its exact size: a `collect` of the flattened rows cannot know the length
+    // and grows by doubling (up to twice the bytes, kept for the whole run)
+    let mut out = Vec::with_capacity(kept.len() * np);
+    for &o in kept {
+        out.extend_from_slice(&v[o as usize * np..(o as usize + 1) * np]);
+    }
+    out
 }

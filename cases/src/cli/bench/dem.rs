@@ -6,13 +6,15 @@
 //! z = 0.2 m. Untimed warm-up (default 2,000 steps, rebuilds the contact history), then the
 //! timed steps (default 20,000); reported as particle-steps per second (frozen base counted,
 //! as in LIGGGHTS' figure), on 1 thread and on all threads. `--tile 16` is a 1.1 million
-//! sphere chute. The memory the engine holds ([`dem::MemoryUse`], by part and per sphere) and
+//! sphere chute. `--system demo` steps the small system of `segflow demo` instead (the embedded
+//! demo case after its placement and settling, 1,622 spheres with wall spheres as base, no
+//! observers), so the per-particle rate of a small system is one command. The memory the engine holds ([`dem::MemoryUse`], by part and per sphere) and
 //! the peak resident set of the process are reported beside the speed.
 
 use crate::cli::UsageError;
 use crate::cli::output::{print_json, table};
 use anyhow::Context;
-use clap::Args;
+use clap::{Args, ValueEnum};
 use dem::setup::chute::{ChuteSetup, chute_builder, chute_data};
 use serde::Serialize;
 use std::time::Instant;
@@ -29,6 +31,10 @@ pub struct DemBenchArgs {
     /// Tiling of the 20 d x 10 d chute cell along x and y (2 = the 17,496-sphere benchmark).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=16))]
     pub tile: u64,
+    /// Which system to step: the peer benchmark chute (tiled by --tile) or the small chute of
+    /// `segflow demo` (its start state after placement and settling; --tile must stay 2).
+    #[arg(long, value_enum, default_value_t = BenchSystem::Chute)]
+    pub system: BenchSystem,
     /// Thread counts to run (the global `--threads 1,2`; default: 1 and all cores).
     #[arg(skip)]
     pub threads: Vec<usize>,
@@ -37,11 +43,36 @@ pub struct DemBenchArgs {
     pub json: bool,
 }
 
+/// The system `segflow bench dem` steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BenchSystem {
+    /// The peer benchmark chute (`bench_chute.in`), tiled by `--tile`.
+    Chute,
+    /// The demo case's periodic chute after placement and settling (1,622 spheres).
+    Demo,
+}
+
+/// The demo case's system at the start of its flow (placement and settling done).
+fn demo_system() -> anyhow::Result<dem::System> {
+    let case = crate::chute::parse_case(
+        crate::chute::DEMO_TOML,
+        std::path::Path::new("<embedded demo.toml>"),
+    )?;
+    let (sys, _) =
+        crate::chute::build::build_chute(&case, |_| {}).context("building the demo chute")?;
+    Ok(sys)
+}
+
 /// One timed run.
 #[derive(Debug, Serialize)]
 pub struct DemBenchRun {
+    /// The system stepped (`chute` or `demo`).
+    pub system: String,
     /// rayon threads.
     pub threads: usize,
+    /// Threads the steps actually ran on (fewer than `threads` for a small system: the
+    /// engine's parallel grain).
+    pub step_threads: usize,
     /// Spheres (free and frozen base).
     pub particles: usize,
     /// Timed steps.
@@ -137,6 +168,9 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
     if threads.contains(&0) {
         return Err(UsageError("--threads must be >= 1".into()).into());
     }
+    if args.system == BenchSystem::Demo && args.tile != 2 {
+        return Err(UsageError("--tile applies to --system chute only".into()).into());
+    }
     let data = chute_data(args.tile as usize, args.tile as usize)
         .context("reading the embedded chute state")?;
     let mut runs = Vec::new();
@@ -146,9 +180,12 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
             .build()
             .context("building the thread pool")?;
         let r = pool.install(|| -> anyhow::Result<DemBenchRun> {
-            let mut sys = chute_builder(&data, &ChuteSetup::default())?
-                .build()
-                .context("building the chute")?;
+            let mut sys = match args.system {
+                BenchSystem::Chute => chute_builder(&data, &ChuteSetup::default())?
+                    .build()
+                    .context("building the chute")?,
+                BenchSystem::Demo => demo_system()?,
+            };
             sys.run(args.warmup, &mut []).context("warm-up")?;
             let b0 = sys.neighbour_builds();
             let c0 = process_cpu_seconds();
@@ -166,7 +203,9 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
             }
             let memory = sys.memory();
             Ok(DemBenchRun {
+                system: format!("{:?}", args.system).to_lowercase(),
                 threads: t,
+                step_threads: sys.step_threads(),
                 particles: p.len(),
                 steps: args.steps,
                 seconds,
