@@ -250,7 +250,6 @@ impl System {
             grain: crate::system::DEFAULT_PARALLEL_GRAIN,
             stop_after_drift: false,
             work_mask: Vec::new(),
-            packed: Default::default(),
         })
     }
 }

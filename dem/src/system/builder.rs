@@ -428,7 +428,6 @@ impl<N: NormalForce, R: RollingResistance> SystemBuilder<N, R> {
             grain: self.parallel_grain,
             stop_after_drift: false,
             work_mask: Vec::new(),
-            packed: Default::default(),
         };
         sys.n_free = sys.p.free_count();
         sys.rebuild();

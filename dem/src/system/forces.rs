@@ -2,7 +2,6 @@
 //! handed to the contact kernel), the sphere-sphere and sphere-plane contacts, gravity and
 //! the second half kick of velocity Verlet.
 
-use super::packed::{ForceTorque, Kin, PosRad};
 use crate::contact::{
     self, ContactForce, ContactGeometry, ContactHistory, ContactLaw, NormalForce, PlasticMemory,
     RollingResistance,
@@ -57,6 +56,7 @@ impl Report {
 
 /// Read-only data of the force passes that is fixed for a whole segment of steps.
 pub(super) struct Fixed<'a, N, R> {
+    pub radius: &'a [f64],
     pub icm: &'a [f64],
     pub mat: &'a [MaterialId],
     pub kind: &'a [ParticleKind],
@@ -91,10 +91,10 @@ impl<N, R> Fixed<'_, N, R> {
     }
 }
 
-/// Read-only data of one force pass: the segment's fixed data, the positions (with the radii,
-/// packed) and the plane states (plane, point, velocity) of this step.
+/// Read-only data of one force pass: the segment's fixed data, the positions and the plane
+/// states (plane, point, velocity) of this step.
 pub(super) struct Ctx<'a, N, R> {
-    pub xr: &'a [PosRad],
+    pub pos: &'a [V3],
     pub plane_state: &'a [(Plane, V3, MotionAt)],
     /// The meshes' motions at this step's time, one per mesh.
     pub mesh_state: &'a [MotionAt],
@@ -140,43 +140,42 @@ pub(super) struct PairContext<'m> {
 }
 
 impl<N: NormalForce, R: RollingResistance> Ctx<'_, N, R> {
-    /// Evaluates list pair `q` = (i, j) with the velocities and spins of `kin`; `None` when
-    /// not in contact (history reset).
+    /// Evaluates list pair `q` = (i, j) with the velocities `vel`, `omega`; `None` when not
+    /// in contact (history reset).
     #[inline(always)]
     pub fn pair(
         &self,
         q: usize,
-        kin: &[Kin],
+        vel: &[V3],
+        omega: &[V3],
         history: ContactHistory<'_>,
         bad: &mut u64,
     ) -> Option<ContactForce> {
         let (i, j) = (self.li[q] as usize, self.lj[q] as usize);
-        let (bi, bj) = (&self.xr[i], &self.xr[j]);
-        let d = bi.x - bj.x - self.shifts[self.lshift[q] as usize];
-        let (ri, rj) = (bi.r, bj.r);
+        let d = self.pos[i] - self.pos[j] - self.shifts[self.lshift[q] as usize];
+        let (ri, rj) = (self.radius[i], self.radius[j]);
         let rs = ri + rj;
         let d2 = d.norm_squared();
         if d2 >= rs * rs {
             reset(history);
             return None;
         }
-        let (ki, kj) = (&kin[i], &kin[j]);
         let pc = PairContext {
             index: q,
             d,
             d2,
             i: Body {
                 radius: ri,
-                velocity: ki.v,
-                spin: ki.w,
+                velocity: vel[i],
+                spin: omega[i],
             },
             j: Body {
                 radius: rj,
-                velocity: kj.v,
-                spin: kj.w,
+                velocity: vel[j],
+                spin: omega[j],
             },
-            m_eff: 1.0 / (ki.icm + kj.icm),
-            material: self.materials.pair(ki.mat, kj.mat),
+            m_eff: 1.0 / (self.icm[i] + self.icm[j]),
+            material: self.materials.pair(self.mat[i], self.mat[j]),
         };
         Some(self.contact(&pc, history, bad))
     }
@@ -230,10 +229,10 @@ pub(super) struct RangeMut<'a> {
     pub end: usize,
     /// Index of the range's first pair in the list.
     pub pair0: usize,
-    /// Velocity, spin, inverse contact mass and material of the range's particles.
-    pub kin: &'a mut [Kin],
-    /// Force and torque of the range's particles.
-    pub ft: &'a mut [ForceTorque],
+    pub force: &'a mut [V3],
+    pub torque: &'a mut [V3],
+    pub vel: &'a mut [V3],
+    pub omega: &'a mut [V3],
     pub spring: &'a mut [V3],
     pub plastic: &'a mut [PlasticMemory],
     pub plane_spring: &'a mut [V3],
@@ -258,15 +257,13 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
 ) -> Report {
     let s = rg.start;
     let mut rep = Report::NONE;
-    rg.ft.iter_mut().for_each(|r| {
-        r.f = V3::zeros();
-        r.t = V3::zeros();
-    });
+    rg.force.iter_mut().for_each(|f| *f = V3::zeros());
+    rg.torque.iter_mut().for_each(|t| *t = V3::zeros());
     for &(k, slot) in rg.incoming {
         if let Some(cf) = &buf[slot as usize] {
             let l = k as usize - s;
-            rg.ft[l].f -= cf.force;
-            rg.ft[l].t += cf.torque_j;
+            rg.force[l] -= cf.force;
+            rg.torque[l] += cf.torque_j;
         }
     }
     let mut cursor = 0usize;
@@ -275,17 +272,16 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
     let end = rg.end;
     for i in s..end {
         let li = i - s;
-        let Kin {
-            v: vi,
-            w: wi,
-            icm: icm_i,
-            mat: mat_i,
-        } = rg.kin[li];
-        let PosRad { x: xi, r: ri } = ctx.xr[i];
-        // contributions of earlier rows and incoming pairs are already in ft[li]; adding
+        let vi = rg.vel[li];
+        let wi = rg.omega[li];
+        let xi = ctx.pos[i];
+        let ri = ctx.radius[i];
+        let icm_i = ctx.icm[i];
+        let mat_i = ctx.mat[i];
+        // contributions of earlier rows and incoming pairs are already in force[li]; adding
         // the own row in list order keeps the serial summation order
-        let mut fi = rg.ft[li].f;
-        let mut ti = rg.ft[li].t;
+        let mut fi = rg.force[li];
+        let mut ti = rg.torque[li];
         let p0 = ctx.row_start[i] as usize;
         let p1 = ctx.row_start[i + 1] as usize;
         let js = &ctx.lj[p0..p1];
@@ -295,9 +291,8 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
             let j = ju as usize;
             let q = p0 + k;
             if j < end {
-                let bj = &ctx.xr[j];
-                let d = xi - bj.x - ctx.shifts[sh as usize];
-                let rj = bj.r;
+                let d = xi - ctx.pos[j] - ctx.shifts[sh as usize];
+                let rj = ctx.radius[j];
                 let rs = ri + rj;
                 let d2 = d.norm_squared();
                 let history = ContactHistory {
@@ -313,7 +308,6 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
                     continue;
                 }
                 let lj = j - s;
-                let kj = &rg.kin[lj];
                 let pc = PairContext {
                     index: q,
                     d,
@@ -325,18 +319,17 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
                     },
                     j: Body {
                         radius: rj,
-                        velocity: kj.v,
-                        spin: kj.w,
+                        velocity: rg.vel[lj],
+                        spin: rg.omega[lj],
                     },
-                    m_eff: 1.0 / (icm_i + kj.icm),
-                    material: ctx.materials.pair(mat_i, kj.mat),
+                    m_eff: 1.0 / (icm_i + ctx.icm[j]),
+                    material: ctx.materials.pair(mat_i, ctx.mat[j]),
                 };
                 let cf = ctx.contact(&pc, history, &mut rep.bad_pair);
                 fi += cf.force;
                 ti += cf.torque_i;
-                let fj = &mut rg.ft[lj];
-                fj.f -= cf.force;
-                fj.t += cf.torque_j;
+                rg.force[lj] -= cf.force;
+                rg.torque[lj] += cf.torque_j;
             } else {
                 debug_assert_eq!(rg.cross[cursor] as usize, q);
                 if let Some(cf) = &buf[rg.cross0 + cursor] {
@@ -346,14 +339,15 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
                 cursor += 1;
             }
         }
-        rg.ft[li].f = fi;
-        rg.ft[li].t = ti;
+        rg.force[li] = fi;
+        rg.torque[li] = ti;
         // particle i is complete apart from planes and gravity
         let free = matches!(ctx.kind[i], ParticleKind::Free);
         if free {
             for (ip, (pl, pt, motion)) in ctx.plane_state.iter().enumerate() {
-                let h = (xi - pt).dot(&pl.normal);
+                let h = (ctx.pos[i] - pt).dot(&pl.normal);
                 let hidx = li * np + ip;
+                let ri = ctx.radius[i];
                 if h >= ri {
                     rg.plane_spring[hidx] = V3::zeros();
                     if ctx.plastic {
@@ -361,15 +355,15 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
                     }
                     continue;
                 }
-                let m = 1.0 / icm_i;
+                let m = 1.0 / ctx.icm[i];
                 // the wall's velocity at the foot of the sphere on the plane (a translation:
                 // the same everywhere; a plate turning about its normal: omega x (c - origin))
-                let pv = motion.velocity(xi - h * pl.normal);
+                let pv = motion.velocity(ctx.pos[i] - h * pl.normal);
                 let g = ContactGeometry::sphere_plane(pl.normal, h, ri, m, vi, wi, pv);
                 if g.overlap > ctx.overlap_limit * ri && (i as u64) < rep.bad_plane {
                     rep.bad_plane = i as u64;
                 }
-                let pm = ctx.materials.pair(mat_i, pl.material);
+                let pm = ctx.materials.pair(ctx.mat[i], pl.material);
                 let history = ContactHistory {
                     spring: &mut rg.plane_spring[hidx],
                     plastic: if ctx.plastic {
@@ -379,8 +373,8 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
                     },
                 };
                 let cf = contact::evaluate(ctx.law, pm, &g, history, ctx.hist_dt);
-                rg.ft[li].f += cf.force;
-                rg.ft[li].t += cf.torque_i;
+                rg.force[li] += cf.force;
+                rg.torque[li] += cf.torque_i;
                 // power delivered by a moving plane
                 if ctx.counts_work(i) {
                     rg.work[i / BLOCK - s / BLOCK] += cf.force.dot(&pv);
@@ -389,28 +383,29 @@ pub(super) fn pass_b<N: NormalForce, R: RollingResistance>(
             if !ctx.meshes.is_empty() {
                 mesh_pass(ctx, rg, i, &mut ms, &mut rep);
             }
-            let ft = &mut rg.ft[li];
-            ft.f += ctx.gravity * ctx.mass[i];
-            let k = &mut rg.kin[li];
+            rg.force[li] += ctx.gravity * ctx.mass[i];
             if kick {
                 integrate::half_kick(
-                    &mut k.v,
-                    &mut k.w,
-                    &ft.f,
-                    &ft.t,
+                    &mut rg.vel[li],
+                    &mut rg.omega[li],
+                    &rg.force[li],
+                    &rg.torque[li],
                     ctx.mass[i],
                     ctx.inertia[i],
                     half,
                 );
             }
-            let ok = ft.f.iter().chain(k.v.iter()).all(|c| c.is_finite());
+            let ok = rg.force[li]
+                .iter()
+                .chain(rg.vel[li].iter())
+                .all(|c| c.is_finite());
             if !ok && (i as u64) < rep.non_finite {
                 rep.non_finite = i as u64;
             }
         } else {
             // power delivered by a moving wall particle: minus (force on it) . (its velocity)
             if ctx.counts_work(i) {
-                rg.work[i / BLOCK - s / BLOCK] -= rg.ft[li].f.dot(&rg.kin[li].v);
+                rg.work[i / BLOCK - s / BLOCK] -= rg.force[li].dot(&rg.vel[li]);
             }
         }
     }
@@ -437,8 +432,8 @@ fn mesh_pass<N: NormalForce, R: RollingResistance>(
     rep: &mut Report,
 ) {
     let li = i - rg.start;
-    let PosRad { x, r } = ctx.xr[i];
-    let (v, w) = (rg.kin[li].v, rg.kin[li].w);
+    let (x, r) = (ctx.pos[i], ctx.radius[i]);
+    let (v, w) = (rg.vel[li], rg.omega[li]);
     let old = &rg.mesh_contacts[li];
     ms.touches.clear();
     ms.next.clear();
@@ -480,8 +475,8 @@ fn mesh_pass<N: NormalForce, R: RollingResistance>(
             },
         };
         let cf = contact::evaluate(ctx.law, pm, &g, history, ctx.hist_dt);
-        rg.ft[li].f += cf.force;
-        rg.ft[li].t += cf.torque_i;
+        rg.force[li] += cf.force;
+        rg.torque[li] += cf.torque_i;
         // power delivered by the moving mesh at the contact point
         if ctx.counts_work(i) {
             rg.work[i / BLOCK - rg.start / BLOCK] += cf.force.dot(&v_wall);

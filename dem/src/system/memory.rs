@@ -14,9 +14,7 @@ use serde::Serialize;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub struct MemoryUse {
     /// Particle state (positions, velocities, spins, forces, torques, radii, masses, ids,
-    /// materials, species, kinds, reference positions, image counters), with the packed
-    /// records the force passes read (position and radius; velocity, spin, inverse contact
-    /// mass and material; force and torque).
+    /// materials, species, kinds, reference positions, image counters).
     pub particles: usize,
     /// The Verlet pair list (`i`, `j`, image shift, row starts) and the displacement
     /// reference positions that decide its rebuild.
@@ -70,8 +68,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             + cap(&p.species)
             + cap(&p.kind)
             + cap(&p.reference_position)
-            + cap(&p.image)
-            + self.packed.heap_bytes();
+            + cap(&p.image);
         let l = &self.list;
         let neighbour_list =
             cap(&l.i) + cap(&l.j) + cap(&l.shift) + cap(&l.row_start) + cap(&self.ref_pos);
@@ -163,5 +160,58 @@ mod tests {
             big.memory().per_particle(big.particles().len()),
         );
         assert!(b < 1.2 * a && b > 0.5 * a, "{a} vs {b} bytes per sphere");
+    }
+
+    /// Spheres of two sizes in a random order (so the first list build reorders them) on a
+    /// floor and under a lid, under the law `law`.
+    fn shuffled_between_planes(law: ContactLaw) -> crate::System {
+        use crate::Plane;
+        let d = 2e-3;
+        let (n, l) = (6usize, 6.0 * 2e-3);
+        let mut b = SystemBuilder::new(SimBox::new([0.0; 3], [l, l, l], [true, true, false]));
+        let m = b.material(Material::new(5e6, 0.3, 2500.0)).unwrap();
+        b.contact_law(law).reorder_interval(1);
+        b.add_plane(Plane::fixed([0.0; 3], [0.0, 0.0, 1.0], m));
+        b.add_plane(Plane::fixed([0.0, 0.0, l], [0.0, 0.0, -1.0], m));
+        // a fixed permutation of the lattice sites (multiplicative, coprime with n^3)
+        let sites = n * n * n;
+        for s in 0..sites {
+            let q = (s * 97) % sites;
+            let (i, j, k) = (q / (n * n), (q / n) % n, q % n);
+            let c = |v: usize| (v as f64 + 0.5) * d;
+            let r = if q % 3 == 0 { 0.45 * d } else { 0.5 * d * 1.001 };
+            b.add_sphere(Sphere::new([c(i), c(j), c(k)], r, m));
+        }
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn histories_hold_no_plastic_memory_without_the_plastic_law_and_no_slack() {
+        for (law, plastic) in [
+            (ContactLaw::hertz_restitution(), false),
+            (ContactLaw::elastic(), false),
+            (ContactLaw::plastic(), true),
+        ] {
+            let mut sys = shuffled_between_planes(law);
+            sys.run(50, &mut []).unwrap();
+            assert!(sys.neighbour_builds() >= 1);
+            let n = sys.particles().len();
+            let want = if plastic { sys.list.len() } else { 0 };
+            assert_eq!(sys.list.plastic.len(), want);
+            assert_eq!(sys.plane_plastic.len(), if plastic { 2 * n } else { 0 });
+            // the rows of the plane histories are rebuilt at their exact size on reordering
+            assert_eq!(sys.plane_spring.len(), 2 * n);
+            assert_eq!(sys.plane_spring.capacity(), 2 * n);
+            assert!(sys.plane_plastic.capacity() == sys.plane_plastic.len());
+            let m = sys.memory();
+            let springs = sys.list.len() * 24 + 2 * n * 24;
+            let plastic_bytes = if plastic { (sys.list.len() + 2 * n) * 32 } else { 0 };
+            // springs, plastic memory (if any) and the empty mesh-contact rows: nothing else
+            assert_eq!(
+                m.histories,
+                springs + plastic_bytes + n * std::mem::size_of::<Vec<u8>>(),
+                "{m:?}"
+            );
+        }
     }
 }

@@ -39,7 +39,6 @@ mod energy;
 mod forces;
 mod memory;
 mod neighbours;
-mod packed;
 mod remove;
 mod segment;
 
@@ -111,8 +110,6 @@ pub struct System<N = NormalModel, R = RollingModel> {
     /// Per particle: whether its wall work counts in `wall_work` (empty: all; the ghosts of
     /// a decomposed run's rank do not count).
     pub(crate) work_mask: Vec<bool>,
-    /// The packed per-sphere records of a running segment (derived, see `packed`).
-    pub(crate) packed: packed::Packed,
 }
 
 impl<N: NormalForce, R: RollingResistance> System<N, R> {

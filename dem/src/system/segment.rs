@@ -4,7 +4,6 @@
 
 use super::System;
 use super::forces::{Ctx, Fixed, RangeMut, Report, pass_b};
-use super::packed::{ForceTorque, Kin, PosRad};
 use crate::boundary::SimBox;
 use crate::contact::{ContactForce, ContactHistory, NormalForce, PlasticMemory, RollingResistance};
 use crate::detection::verlet::{BLOCK, Partition};
@@ -39,15 +38,14 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
         self.block_work.resize(n.div_ceil(BLOCK), 0.0);
         let nt = self.partition.ranges.len();
         let plastic = self.law.normal.keeps_memory();
-        // the moving state lives in the packed records while the segment runs
-        self.packed.pack(&self.p);
-        let p = &self.p;
-        let pk = &mut self.packed;
+        let p = &mut self.p;
         let team = Team {
             part: &self.partition,
-            xr: Shared::new(&mut pk.xr),
-            kin: Shared::new(&mut pk.kin),
-            ft: Shared::new(&mut pk.ft),
+            pos: Shared::new(&mut p.position),
+            vel: Shared::new(&mut p.velocity),
+            omega: Shared::new(&mut p.angular_velocity),
+            force: Shared::new(&mut p.force),
+            torque: Shared::new(&mut p.torque),
             spring: Shared::new(&mut self.list.spring),
             plastic_mem: Shared::new(&mut self.list.plastic),
             plane_spring: Shared::new(&mut self.plane_spring),
@@ -56,6 +54,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             cross_buf: Shared::new(&mut self.cross_buf),
             block_work: Shared::new(&mut self.block_work),
             fixed: Fixed {
+                radius: &p.radius,
                 icm: &p.inv_contact_mass,
                 mat: &p.material,
                 kind: &p.kind,
@@ -101,7 +100,6 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             })
         };
         let (done, end, (time, step, wall_work)) = out;
-        self.packed.unpack(&mut self.p);
         self.time = time;
         self.step = step;
         self.wall_work = wall_work;
@@ -190,12 +188,11 @@ impl Default for Slot {
 /// only pass B (after two more barriers) writes again.
 struct Team<'a, N, R> {
     part: &'a Partition,
-    /// Position and radius (written: positions).
-    xr: Shared<'a, PosRad>,
-    /// Velocity, spin, inverse contact mass, material (written: velocity, spin).
-    kin: Shared<'a, Kin>,
-    /// Force and torque.
-    ft: Shared<'a, ForceTorque>,
+    pos: Shared<'a, V3>,
+    vel: Shared<'a, V3>,
+    omega: Shared<'a, V3>,
+    force: Shared<'a, V3>,
+    torque: Shared<'a, V3>,
     spring: Shared<'a, V3>,
     plastic_mem: Shared<'a, PlasticMemory>,
     plane_spring: Shared<'a, V3>,
@@ -327,7 +324,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
     unsafe fn ctx<'b>(&'b self, walls: &'b WallStates) -> Ctx<'b, N, R> {
         Ctx {
             // SAFETY: the caller's promise.
-            xr: unsafe { self.xr.all() },
+            pos: unsafe { self.pos.all() },
             plane_state: &walls.planes,
             mesh_state: &walls.meshes,
             fixed: &self.fixed,
@@ -347,21 +344,31 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
         let sbox = &self.sbox;
         let lengths = sbox.lengths();
         // SAFETY: own range, written only by this thread in this pass.
-        let (xs, ks) = unsafe { (self.xr.range_mut(a, b), self.kin.range_mut(a, b)) };
+        let (xs, vs, ws) = unsafe {
+            (
+                self.pos.range_mut(a, b),
+                self.vel.range_mut(a, b),
+                self.omega.range_mut(a, b),
+            )
+        };
         // SAFETY: forces and torques are written only in pass B.
-        let ft = unsafe { self.ft.all() };
+        let (force, torque) = unsafe { (self.force.all(), self.torque.all()) };
         let mut md2 = 0.0f64;
         let mut bad = (u64::MAX, 0usize);
-        for (o, (xr, kn)) in xs.iter_mut().zip(ks.iter_mut()).enumerate() {
+        for (o, ((x, v), w)) in xs
+            .iter_mut()
+            .zip(vs.iter_mut())
+            .zip(ws.iter_mut())
+            .enumerate()
+        {
             let k = a + o;
-            let (x, v, w) = (&mut xr.x, &mut kn.v, &mut kn.w);
             match self.fixed.kind[k] {
                 ParticleKind::Free => {
                     integrate::half_kick(
                         v,
                         w,
-                        &ft[k].f,
-                        &ft[k].t,
+                        &force[k],
+                        &torque[k],
                         self.fixed.mass[k],
                         self.fixed.inertia[k],
                         half,
@@ -407,10 +414,11 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
         }
         // SAFETY: positions and velocities are read-only in pass A; the springs of this
         // share's pairs and its cross slots are written only by this thread.
-        let (ctx, kin, buf) = unsafe {
+        let (ctx, vel, omega, buf) = unsafe {
             (
                 self.ctx(walls),
-                self.kin.all(),
+                self.vel.all(),
+                self.omega.all(),
                 self.cross_buf.range_mut(c0, c1),
             )
         };
@@ -427,7 +435,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                     },
                 }
             };
-            *slot = ctx.pair(q, kin, history, &mut rep.bad_pair);
+            *slot = ctx.pair(q, vel, omega, history, &mut rep.bad_pair);
         }
         rep
     }
@@ -454,8 +462,10 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                     start: a,
                     end: b,
                     pair0: p0,
-                    kin: self.kin.range_mut(a, b),
-                    ft: self.ft.range_mut(a, b),
+                    force: self.force.range_mut(a, b),
+                    torque: self.torque.range_mut(a, b),
+                    vel: self.vel.range_mut(a, b),
+                    omega: self.omega.range_mut(a, b),
                     spring: self.spring.range_mut(p0, p1),
                     plastic: if self.fixed.plastic {
                         self.plastic_mem.range_mut(p0, p1)
