@@ -114,3 +114,32 @@ fn the_dem_benchmark_takes_a_list_of_thread_counts_with_equal_results() {
     assert_eq!(threads, [1, 2]);
     assert_eq!(runs[0]["state_digest"], runs[1]["state_digest"]);
 }
+
+#[test]
+fn the_dem_benchmark_steps_the_demo_system_on_request() {
+    let out = ok(&[
+        "bench",
+        "dem",
+        "--system",
+        "demo",
+        "--steps",
+        "10",
+        "--warmup",
+        "2",
+        "--threads",
+        "1",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let run = &v.as_array().unwrap()[0];
+    assert_eq!(run["system"], "demo");
+    // the demo's 1,495 flowing spheres and its base of wall spheres
+    assert_eq!(run["particles"].as_u64().unwrap(), 1622);
+    assert_eq!(run["step_threads"].as_u64().unwrap(), 1);
+    // --tile belongs to the benchmark chute
+    let bad = segflow(&[
+        "bench", "dem", "--system", "demo", "--tile", "3", "--steps", "1",
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--tile"));
+}

@@ -179,7 +179,11 @@ mod tests {
             let q = (s * 97) % sites;
             let (i, j, k) = (q / (n * n), (q / n) % n, q % n);
             let c = |v: usize| (v as f64 + 0.5) * d;
-            let r = if q % 3 == 0 { 0.45 * d } else { 0.5 * d * 1.001 };
+            let r = if q % 3 == 0 {
+                0.45 * d
+            } else {
+                0.5 * d * 1.001
+            };
             b.add_sphere(Sphere::new([c(i), c(j), c(k)], r, m));
         }
         b.build().unwrap()
@@ -205,7 +209,11 @@ mod tests {
             assert!(sys.plane_plastic.capacity() == sys.plane_plastic.len());
             let m = sys.memory();
             let springs = sys.list.len() * 24 + 2 * n * 24;
-            let plastic_bytes = if plastic { (sys.list.len() + 2 * n) * 32 } else { 0 };
+            let plastic_bytes = if plastic {
+                (sys.list.len() + 2 * n) * 32
+            } else {
+                0
+            };
             // springs, plastic memory (if any) and the empty mesh-contact rows: nothing else
             assert_eq!(
                 m.histories,
