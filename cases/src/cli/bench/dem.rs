@@ -6,10 +6,11 @@
 //! z = 0.2 m. Untimed warm-up (default 2,000 steps, rebuilds the contact history), then the
 //! timed steps (default 20,000); reported as particle-steps per second (frozen base counted,
 //! as in LIGGGHTS' figure), on 1 thread and on all threads. `--tile 16` is a 1.1 million
-//! sphere chute. `--system demo` steps the small system of `segflow demo` instead (the embedded
-//! demo case after its placement and settling, 1,622 spheres with wall spheres as base, no
-//! observers), so the per-particle rate of a small system is one command. The memory the engine holds ([`dem::MemoryUse`], by part and per sphere) and
-//! the peak resident set of the process are reported beside the speed.
+//! sphere chute. `--system demo` steps the small system of `segflow demo` instead (the
+//! embedded demo case after its placement and settling, 1,622 spheres with wall spheres as
+//! base, no observers), so the per-particle rate of a small system is one command. The memory
+//! the engine holds ([`dem::MemoryUse`], by part and per sphere) and the peak resident set of
+//! the process are reported beside the speed.
 
 use crate::cli::UsageError;
 use crate::cli::output::{print_json, table};
