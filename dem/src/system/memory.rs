@@ -206,7 +206,7 @@ mod tests {
             // the rows of the plane histories are rebuilt at their exact size on reordering
             assert_eq!(sys.plane_spring.len(), 2 * n);
             assert_eq!(sys.plane_spring.capacity(), 2 * n);
-            assert!(sys.plane_plastic.capacity() == sys.plane_plastic.len());
+            assert_eq!(sys.plane_plastic.capacity(), sys.plane_plastic.len());
             let m = sys.memory();
             let springs = sys.list.len() * 24 + 2 * n * 24;
             let plastic_bytes = if plastic {
