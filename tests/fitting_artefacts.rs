@@ -40,6 +40,7 @@ fn dataset(history: Option<&FlowHistory>, seed: u64) -> (Dataset, Vec<Vec<f64>>)
         gamma_dot: steady_shear(),
         temperature: None,
         diffusivity: None,
+        pressure: None,
     };
     let mut problem = Problem::well_mixed(
         Mixture {
@@ -104,6 +105,7 @@ fn ramp() -> FlowHistory {
         gamma_dot: vec![g.iter().map(|v| 0.1 * v).collect(), g],
         temperature: None,
         diffusivity: None,
+        pressure: None,
         pieces: 4,
     }
 }

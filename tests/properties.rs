@@ -61,6 +61,7 @@ proptest! {
             gamma_dot: (0..NB).map(|j| 30.0 - 2.0 * j as f64).collect(),
             temperature: Some((0..NB).map(|j| 1e-4 * (1.0 + 0.1 * j as f64)).collect()),
             diffusivity: None,
+            pressure: None,
         };
         let mixture = Mixture { d_small: 0.002, d_large: 0.004 };
         let problem = Problem::new(mixture, flow, c0.clone());

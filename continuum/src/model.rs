@@ -16,8 +16,9 @@
 //! [`Effect`] switches on one term (see [`library_effect_names`]).
 
 use crate::effect::{
-    Asymmetric, DiffusionScale, Effect, FanSchlick, LocalShearDiffusion, LocalShearSegregation,
-    MeasuredDiffusion, MixtureDiffusion, PressureScaling, Saturation, ThermalDiffusion,
+    Asymmetric, DiffusionScale, Effect, FanSchlick, KineticDiffusion, LocalShearDiffusion,
+    LocalShearSegregation, MeasuredDiffusion, MeasuredPressure, MixtureDiffusion, PressureScaling,
+    Saturation, ThermalDiffusion,
 };
 use std::sync::Arc;
 
@@ -111,6 +112,11 @@ pub struct FlowProfile {
     /// `measured_diffusion` effect uses it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diffusivity: Option<Vec<f64>>,
+    /// Measured pressure at the bin centres (Pa, `>= 0`), if measured (the dataset column
+    /// `p`: from the contact stress or the overburden of the measured bed); the
+    /// `measured_pressure` effect uses it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure: Option<Vec<f64>>,
 }
 
 impl FlowProfile {
@@ -123,6 +129,7 @@ impl FlowProfile {
             gamma_dot: vec![gamma_dot; nbins],
             temperature: None,
             diffusivity: None,
+            pressure: None,
         }
     }
 
@@ -165,6 +172,23 @@ impl FlowProfile {
             .map(|d| interp_clamped(&self.y, d, y))
     }
 
+    /// The measured pressure at height `y` (Pa), if the profile has one: linear between bin
+    /// centres, constant beyond.
+    pub fn pressure_at(&self, y: f64) -> Option<f64> {
+        self.pressure
+            .as_ref()
+            .map(|p| interp_clamped(&self.y, p, y))
+    }
+
+    /// The depth mean of the measured pressure (Pa): the mean of the bin values (equal bins),
+    /// if the profile has one.
+    pub fn pressure_mean(&self) -> Option<f64> {
+        self.pressure
+            .as_ref()
+            .filter(|p| !p.is_empty())
+            .map(|p| p.iter().sum::<f64>() / p.len() as f64)
+    }
+
     /// The profile seen upside down (`y -> H - y`): the flow after an inversion.
     pub fn flipped(&self) -> FlowProfile {
         let h = self.height;
@@ -180,12 +204,16 @@ impl FlowProfile {
                 .diffusivity
                 .as_ref()
                 .map(|d| d.iter().rev().copied().collect()),
+            pressure: self
+                .pressure
+                .as_ref()
+                .map(|d| d.iter().rev().copied().collect()),
         }
     }
 
     /// Checks the profile: `H > 0`, at least one bin, bin centres at `(j + 1/2) H / n` (to
     /// `1e-6 H`), `gamma_dot > 0` and finite, `T` and the diffusivity `> 0` and finite where
-    /// present, equal lengths.
+    /// present, the pressure `>= 0` and finite where present, equal lengths.
     pub fn validate(&self) -> Result<(), ModelError> {
         if !(self.height.is_finite() && self.height > 0.0) {
             return Err(ModelError::InvalidInput {
@@ -232,9 +260,10 @@ impl FlowProfile {
                 });
             }
         }
-        for (name, col, unit) in [
-            ("temperature", &self.temperature, "m^2/s^2"),
-            ("diffusivity", &self.diffusivity, "m^2/s"),
+        for (name, col, unit, zero_ok) in [
+            ("temperature", &self.temperature, "m^2/s^2", false),
+            ("diffusivity", &self.diffusivity, "m^2/s", false),
+            ("pressure", &self.pressure, "Pa", true),
         ] {
             let Some(t) = col else { continue };
             if t.len() != n {
@@ -245,11 +274,12 @@ impl FlowProfile {
                 });
             }
             for (j, &v) in t.iter().enumerate() {
-                if !(v.is_finite() && v > 0.0) {
+                if !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0))) {
+                    let bound = if zero_ok { ">=" } else { ">" };
                     return Err(ModelError::InvalidInput {
                         field: format!("{name}[{j}]"),
                         value: v,
-                        allowed: format!("finite and > 0 ({unit})"),
+                        allowed: format!("finite and {bound} 0 ({unit})"),
                     });
                 }
             }
@@ -471,6 +501,11 @@ impl Model {
         self.effects.iter().any(|e| e.needs_diffusivity())
     }
 
+    /// Whether any effect needs a measured pressure profile ([`FlowProfile::pressure`]).
+    pub fn needs_pressure(&self) -> bool {
+        self.effects.iter().any(|e| e.needs_pressure())
+    }
+
     /// Whether the flux is linear in `c` (no effect depends on `c`): one Newton iteration
     /// per implicit stage is then exact.
     pub fn is_linear(&self) -> bool {
@@ -572,9 +607,16 @@ pub fn literature_effect_names() -> &'static [&'static str] {
 /// Effects available by name that take a quantity of the flow from the data's direct
 /// measurements instead of a closure: `measured_diffusion` (`D = k_M D_msd`, the
 /// diffusivity of the particles' mean-square displacements, as Fan et al. 2014 measure it;
-/// needs [`FlowProfile::diffusivity`]).
+/// needs [`FlowProfile::diffusivity`]), `measured_pressure` (the segregation velocity of
+/// Trewhela, Ancey & Gray 2021 with the measured pressure; needs [`FlowProfile::pressure`])
+/// and `kinetic_diffusion` (`D = k_K d_m sqrt(T)`, Savage 1993 / Hsiau & Hunt 1993, with
+/// the measured granular temperature; needs [`FlowProfile::temperature`]).
 pub fn measured_effect_names() -> &'static [&'static str] {
-    &["measured_diffusion"]
+    &[
+        "measured_diffusion",
+        "measured_pressure",
+        "kinetic_diffusion",
+    ]
 }
 
 /// A library effect by name, `None` for an unknown name.
@@ -591,6 +633,8 @@ pub fn library_effect(name: &str) -> Option<Box<dyn Effect>> {
         "pressure_scaling" => Box::new(PressureScaling),
         "jones_quadratic" => Box::new(crate::jones::JonesQuadratic),
         "measured_diffusion" => Box::new(MeasuredDiffusion),
+        "measured_pressure" => Box::new(MeasuredPressure),
+        "kinetic_diffusion" => Box::new(KineticDiffusion),
         _ => return None,
     })
 }

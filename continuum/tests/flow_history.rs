@@ -38,6 +38,7 @@ fn a_doubled_shear_rate_runs_the_clock_twice_as_fast() {
         gamma_dot: vec![scaled(&base, 2.0), scaled(&base, 2.0)],
         temperature: None,
         diffusivity: None,
+        pressure: None,
         pieces: 3,
     });
     let opts = SolverOptions::default();
@@ -60,6 +61,7 @@ fn a_spin_up_ramp_is_the_constant_flow_at_the_sheared_time() {
         gamma_dot: vec![scaled(&base, 0.1), scaled(&base, 1.0)],
         temperature: None,
         diffusivity: None,
+        pressure: None,
         pieces: 4,
     });
     let opts = SolverOptions::default();
@@ -100,6 +102,7 @@ fn a_bad_history_is_refused_with_its_field() {
         gamma_dot: vec![scaled(&base, 1.0)],
         temperature: None,
         diffusivity: None,
+        pressure: None,
         pieces: 4,
     });
     let e = solve_bins(&model, &[1.0, 1.0], &p, &[1.0], &SolverOptions::default()).unwrap_err();

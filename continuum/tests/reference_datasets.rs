@@ -75,6 +75,7 @@ fn load(name: &str) -> Reference {
         gamma_dot: first.iter().map(|r| r[4]).collect(),
         temperature: None,
         diffusivity: None,
+        pressure: None,
     };
     let c_initial = first.iter().map(|r| r[2]).collect();
     let (_, trows) = read_csv(&dir.join("truth_profiles.csv"));

@@ -175,6 +175,7 @@ fn mass_is_conserved_to_rounding_over_a_run() {
     let flow = FlowProfile {
         temperature: Some((0..NBINS).map(|j| 1e-3 * (1.0 + 0.1 * j as f64)).collect()),
         diffusivity: None,
+        pressure: None,
         ..FlowProfile::uniform(H, NBINS, 20.0)
     };
     let c0: Vec<f64> = (0..NBINS)
@@ -280,6 +281,7 @@ fn thermal_diffusion_steady_state_follows_the_temperature() {
     let flow = FlowProfile {
         temperature: Some(temps),
         diffusivity: None,
+        pressure: None,
         ..FlowProfile::uniform(H, NBINS, 20.0)
     };
     let cbar = 0.4;

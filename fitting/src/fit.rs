@@ -362,9 +362,9 @@ pub fn effect_list(model: &Model) -> Vec<String> {
     }
 }
 
-/// Checks that the model can run on the dataset (temperature and measured diffusivity where
-/// an effect needs them).
-fn check_model(model: &Model, profiles: &Profiles) -> Result<(), FitError> {
+/// Checks that the model can run on the dataset (temperature, measured diffusivity and
+/// measured pressure where an effect needs them).
+fn check_model(model: &Model, profiles: &Profiles, dataset: &Dataset) -> Result<(), FitError> {
     if model.needs_temperature() && profiles.temperature.is_none() {
         return Err(FitError::Model(format!(
             "{} needs a granular-temperature profile (CSV column `T`), which the dataset lacks",
@@ -379,6 +379,15 @@ fn check_model(model: &Model, profiles: &Profiles) -> Result<(), FitError> {
              which the dataset lacks (the coarse-graining writes it when the dumps carry \
              particle ids and at least two flow snapshots)",
             e.name()
+        )));
+    }
+    if let Some(e) = model.effects().iter().find(|e| e.needs_pressure())
+        && profiles.pressure().is_none()
+    {
+        return Err(FitError::Model(format!(
+            "{} needs a measured pressure profile (column `p` of profiles.csv, Pa, >= 0), which              dataset `{}` lacks (segflow coarse-grain writes it from per-atom stress columns              with --density, or from the overburden of the measured bed with --overburden)",
+            e.name(),
+            dataset.name
         )));
     }
     Ok(())
@@ -408,7 +417,7 @@ pub fn fit_with_starts(
     starts: &Starts,
     opts: &FitOptions,
 ) -> Result<Fit, FitError> {
-    check_model(model, profiles)?;
+    check_model(model, profiles, dataset)?;
     let mut forward = ContinuumForward::with_measurement(
         model.clone(),
         dataset,

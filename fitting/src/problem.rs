@@ -317,6 +317,7 @@ impl ContinuumForward {
             gamma_dot: profiles.gamma_dot.clone(),
             temperature: profiles.temperature.clone(),
             diffusivity: profiles.diffusivity(),
+            pressure: profiles.pressure(),
         };
         let mixture = continuum::Mixture {
             d_small: dataset.d_small,
@@ -346,6 +347,7 @@ impl ContinuumForward {
                         .collect()
                 }),
                 diffusivity: profiles.diffusivity_t(),
+                pressure: profiles.pressure_t(),
                 pieces: measurement.pieces.max(1),
             });
         }

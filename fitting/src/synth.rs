@@ -76,16 +76,31 @@ pub fn truth_with_diffusivity(
     spec: &SynthSpec,
     diffusivity: Option<&[f64]>,
 ) -> Result<Vec<Vec<f64>>, FitError> {
+    truth_with_measured(model, params, spec, diffusivity, None)
+}
+
+/// [`truth`] with a measured diffusivity (m^2/s) and a measured pressure (Pa) profile, one
+/// value per bin each, in the flow the model sees (for `measured_diffusion` and
+/// `measured_pressure`).
+pub fn truth_with_measured(
+    model: &Model,
+    params: &[f64],
+    spec: &SynthSpec,
+    diffusivity: Option<&[f64]>,
+    pressure: Option<&[f64]>,
+) -> Result<Vec<Vec<f64>>, FitError> {
     let nb = spec.gamma_dot.len();
     let dy = spec.height / nb as f64;
-    if let Some(d) = diffusivity
-        && d.len() != nb
-    {
-        return Err(FitError::Model(format!(
-            "synthesising {}: the diffusivity profile has {} values, the shear-rate profile {nb}",
-            spec.name,
-            d.len()
-        )));
+    for (what, v) in [("diffusivity", diffusivity), ("pressure", pressure)] {
+        if let Some(d) = v
+            && d.len() != nb
+        {
+            return Err(FitError::Model(format!(
+                "synthesising {}: the {what} profile has {} values, the shear-rate profile {nb}",
+                spec.name,
+                d.len()
+            )));
+        }
     }
     let flow = FlowProfile {
         height: spec.height,
@@ -93,6 +108,7 @@ pub fn truth_with_diffusivity(
         gamma_dot: spec.gamma_dot.clone(),
         temperature: spec.temperature.clone(),
         diffusivity: diffusivity.map(<[f64]>::to_vec),
+        pressure: pressure.map(<[f64]>::to_vec),
     };
     let mixture = Mixture {
         d_small: spec.d_small,
@@ -125,7 +141,20 @@ pub fn synthesize_with_diffusivity(
     spec: &SynthSpec,
     diffusivity: Option<&[f64]>,
 ) -> Result<Dataset, FitError> {
-    let c = truth_with_diffusivity(model, params, spec, diffusivity)?;
+    synthesize_with_measured(model, params, spec, diffusivity, None)
+}
+
+/// [`synthesize`] with a measured diffusivity (m^2/s) and a measured pressure (Pa) profile,
+/// one value per bin each and the same at every time: the model sees them, and the dataset
+/// carries them as the columns `D_msd` and `p`.
+pub fn synthesize_with_measured(
+    model: &Model,
+    params: &[f64],
+    spec: &SynthSpec,
+    diffusivity: Option<&[f64]>,
+    pressure: Option<&[f64]>,
+) -> Result<Dataset, FitError> {
+    let c = truth_with_measured(model, params, spec, diffusivity, pressure)?;
     let nb = spec.gamma_dot.len();
     let dy = spec.height / nb as f64;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.seed);
@@ -149,8 +178,10 @@ pub fn synthesize_with_diffusivity(
                 vx: None,
                 phi: None,
                 extra: diffusivity
-                    .map(|d| [("D_msd".to_string(), d[k])].into_iter().collect())
-                    .unwrap_or_default(),
+                    .map(|d| ("D_msd".to_string(), d[k]))
+                    .into_iter()
+                    .chain(pressure.map(|p| ("p".to_string(), p[k])))
+                    .collect(),
             });
         }
     }

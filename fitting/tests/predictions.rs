@@ -97,6 +97,7 @@ fn an_extra_effect_gives_its_own_prediction() {
             gamma_dot: ds.profiles().unwrap().gamma_dot,
             temperature: None,
             diffusivity: None,
+            pressure: None,
         },
         0.5,
     );

@@ -396,3 +396,122 @@ impl Effect for MeasuredDiffusion {
         }
     }
 }
+
+/// Name of the `measured_pressure` effect's parameter `p_0`.
+pub const P_0: &str = "p_0";
+
+/// `measured_pressure`: the segregation velocity of Trewhela, Ancey & Gray (2021),
+/// `w ~ gamma_dot d / (C + p / (rho g d))`, with the measured pressure `p(y, t)`
+/// ([`Site::pressure`], interpolated in `y` and, with a measured flow history, in `t`) and
+/// written without density or gravity: the velocity factor
+/// `G = (p_0 + p_ref) / (p_0 + p(y, t))`, `p_ref` the depth mean of the measured pressure at
+/// that time ([`Site::pressure_mean`]), so `G = 1` where the pressure is its depth mean and
+/// `beta` keeps its meaning as the segregation velocity there. `p_0 = C rho g d` free (Pa,
+/// log scale, [1e-2, 1e6]); large `p_0` removes the pressure dependence (`G -> 1`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MeasuredPressure;
+
+impl MeasuredPressure {
+    fn factor(p: &[f64], s: &Site) -> f64 {
+        (p[0] + s.pressure_mean) / (p[0] + s.pressure.max(0.0))
+    }
+}
+
+impl Effect for MeasuredPressure {
+    fn name(&self) -> &str {
+        "measured_pressure"
+    }
+    fn explanation(&self) -> &str {
+        "the segregation velocity falls with the measured pressure, w ~ gamma_dot d / (C + p / \
+         (rho g d)) (Trewhela, Ancey & Gray 2021), G = (p_0 + p_ref) / (p_0 + p(y, t)): faster \
+         segregation where the bed is less loaded"
+    }
+    fn params(&self) -> Vec<ParamSpec> {
+        vec![ParamSpec::new(
+            P_0,
+            100.0,
+            1e-2,
+            1e6,
+            true,
+            "pressure regularisation p_0 = C rho g d of w ~ 1 / (p_0 + p) (Pa; large: no pressure \
+             dependence)",
+        )]
+    }
+    fn needs_pressure(&self) -> bool {
+        true
+    }
+    fn is_linear(&self) -> bool {
+        true
+    }
+    fn velocity_factor(&self, p: &[f64], s: &Site, _c: f64) -> f64 {
+        Self::factor(p, s)
+    }
+    fn velocity_factor_dc(&self, _p: &[f64], _s: &Site, _c: f64) -> f64 {
+        0.0
+    }
+    fn apply(&self, p: &[f64], sites: &[Site], _c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
+        for ((v, vd), s) in acc.vfac.iter_mut().zip(&mut acc.vfac_dc).zip(sites) {
+            let f = Self::factor(p, s);
+            *v *= f;
+            *vd *= f;
+        }
+    }
+}
+
+/// Name of the `kinetic_diffusion` effect's parameter `k_K`.
+pub const K_K: &str = "k_K";
+
+/// `kinetic_diffusion`: the self-diffusivity of kinetic theory, `D = k_K d_m sqrt(T)`
+/// (Savage 1993; Hsiau & Hunt 1993), `T` the measured granular temperature
+/// ([`Site::temperature`], m^2/s^2), `d_m = (d_small + d_large) / 2`. As a factor of the base
+/// diffusivity: `k_K d_m sqrt(T) / D0`, so the effect replaces the shape and the scale of
+/// `D` (not the segregation velocity scale `w0`). `k_K` free (dimensionless, log scale,
+/// [1e-4, 1e2]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct KineticDiffusion;
+
+impl KineticDiffusion {
+    fn factor(p: &[f64], s: &Site) -> f64 {
+        p[0] * 0.5 * (s.d_small + s.d_large) * s.temperature.max(0.0).sqrt() / s.d0
+    }
+}
+
+impl Effect for KineticDiffusion {
+    fn name(&self) -> &str {
+        "kinetic_diffusion"
+    }
+    fn explanation(&self) -> &str {
+        "the diffusivity of kinetic theory, D = k_K d_m sqrt(T) with the measured granular \
+         temperature (Savage 1993, Hsiau & Hunt 1993): its depth shape follows the velocity \
+         fluctuations"
+    }
+    fn params(&self) -> Vec<ParamSpec> {
+        vec![ParamSpec::new(
+            K_K,
+            0.05,
+            1e-4,
+            1e2,
+            true,
+            "kinetic-theory diffusivity coefficient, D = k_K d_m sqrt(T) (dimensionless)",
+        )]
+    }
+    fn needs_temperature(&self) -> bool {
+        true
+    }
+    fn is_linear(&self) -> bool {
+        true
+    }
+    fn diffusivity_factor(&self, p: &[f64], s: &Site, _c: f64) -> f64 {
+        Self::factor(p, s)
+    }
+    fn diffusivity_factor_dc(&self, _p: &[f64], _s: &Site, _c: f64) -> f64 {
+        0.0
+    }
+    fn apply(&self, p: &[f64], sites: &[Site], _c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
+        for ((d, dd), s) in acc.dfac.iter_mut().zip(&mut acc.dfac_dc).zip(sites) {
+            let f = Self::factor(p, s);
+            *d *= f;
+            *dd *= f;
+        }
+    }
+}

@@ -51,6 +51,12 @@ pub struct Site {
     /// Measured diffusivity at the face (m^2/s), interpolated from the profile's
     /// [`crate::FlowProfile::diffusivity`]; NaN when the profile has none.
     pub diffusivity: f64,
+    /// Measured pressure at the face (Pa), interpolated from the profile's
+    /// [`crate::FlowProfile::pressure`]; NaN when the profile has none.
+    pub pressure: f64,
+    /// Depth mean of the measured pressure at this time (Pa, the mean of the bin values,
+    /// [`crate::FlowProfile::pressure_mean`]); NaN when the profile has none.
+    pub pressure_mean: f64,
     /// Small-species diameter (m).
     pub d_small: f64,
     /// Large-species diameter (m).
@@ -175,6 +181,12 @@ pub trait Effect: Send + Sync + std::fmt::Debug {
         false
     }
 
+    /// Whether the effect needs a measured pressure profile
+    /// ([`crate::FlowProfile::pressure`], the dataset column `p`).
+    fn needs_pressure(&self) -> bool {
+        false
+    }
+
     /// Whether every term of the effect is independent of `c` (then the whole flux may be
     /// linear and the solver takes one Newton iteration per stage). Default: `false` (safe).
     fn is_linear(&self) -> bool {
@@ -293,8 +305,9 @@ pub trait Effect: Send + Sync + std::fmt::Debug {
 
 mod library;
 pub use library::{
-    Asymmetric, DiffusionScale, FanSchlick, LocalShearDiffusion, LocalShearSegregation,
-    MeasuredDiffusion, MixtureDiffusion, PressureScaling, Saturation, ThermalDiffusion,
+    Asymmetric, DiffusionScale, FanSchlick, KineticDiffusion, LocalShearDiffusion,
+    LocalShearSegregation, MeasuredDiffusion, MeasuredPressure, MixtureDiffusion, PressureScaling,
+    Saturation, ThermalDiffusion,
 };
 
 #[cfg(test)]

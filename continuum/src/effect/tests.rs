@@ -13,6 +13,8 @@ pub(crate) fn site() -> Site {
         temperature: 1e-3,
         dlnt_dy: 35.0,
         diffusivity: 3e-7,
+        pressure: 150.0,
+        pressure_mean: 250.0,
         d_small: 0.002,
         d_large: 0.004,
         r1: 0.001,

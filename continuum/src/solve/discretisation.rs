@@ -67,6 +67,13 @@ pub(crate) fn discretise(
             effect: e.name().to_string(),
         });
     }
+    if flow.pressure.is_none()
+        && let Some(e) = model.effects().iter().find(|e| e.needs_pressure())
+    {
+        return Err(SolveError::MissingPressure {
+            effect: e.name().to_string(),
+        });
+    }
     if opts.cells_per_bin == 0 {
         return Err(invalid("cells_per_bin", 0.0, ">= 1"));
     }
@@ -131,6 +138,7 @@ pub(crate) fn flow_sites(
     let d0 = k_d * r1 * r1 * gbar;
     let w0 = d0 / r1 * (1.0 - dbar);
     let h = flow.height / n as f64;
+    let pressure_mean = flow.pressure_mean().unwrap_or(f64::NAN);
     let yc = |i: usize| (i as f64 + 0.5) * h;
     let sites: Vec<Site> = (0..n.saturating_sub(1))
         .map(|j| {
@@ -152,6 +160,8 @@ pub(crate) fn flow_sites(
                 temperature,
                 dlnt_dy,
                 diffusivity: flow.diffusivity_at(y).unwrap_or(f64::NAN),
+                pressure: flow.pressure_at(y).unwrap_or(f64::NAN),
+                pressure_mean,
                 d_small: mix.d_small,
                 d_large: mix.d_large,
                 r1,

@@ -73,6 +73,9 @@ pub struct FlowHistory {
     /// Measured diffusivity `[time][bin]` (m^2/s), when measured (`measured_diffusion`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diffusivity: Option<Vec<Vec<f64>>>,
+    /// Measured pressure `[time][bin]` (Pa, `>= 0`), when measured (`measured_pressure`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure: Option<Vec<Vec<f64>>>,
     /// Piecewise-constant pieces per interval between history times (>= 1, default 4).
     pub pieces: usize,
 }
@@ -108,6 +111,10 @@ impl FlowHistory {
                 (Some(dd), _) => Some(mix(dd)),
                 (None, d0) => d0.clone(),
             },
+            pressure: match (&self.pressure, &base.pressure) {
+                (Some(pp), _) => Some(mix(pp)),
+                (None, p0) => p0.clone(),
+            },
         }
     }
 
@@ -130,7 +137,7 @@ impl FlowHistory {
             }
             prev = t;
         }
-        let check = |name: &str, v: &[Vec<f64>]| -> Result<(), SolveError> {
+        let check = |name: &str, v: &[Vec<f64>], zero_ok: bool| -> Result<(), SolveError> {
             if v.len() != self.times.len() {
                 return Err(ModelError::LengthMismatch {
                     field: format!("flow_history.{name}"),
@@ -149,23 +156,30 @@ impl FlowHistory {
                     .into());
                 }
                 for (b, &x) in row.iter().enumerate() {
-                    if !(x.is_finite() && x > 0.0) {
+                    if !(x.is_finite() && (x > 0.0 || (zero_ok && x == 0.0))) {
                         return Err(invalid(
                             &format!("flow_history.{name}[{k}][{b}]"),
                             x,
-                            "finite and > 0",
+                            if zero_ok {
+                                "finite and >= 0"
+                            } else {
+                                "finite and > 0"
+                            },
                         ));
                     }
                 }
             }
             Ok(())
         };
-        check("gamma_dot", &self.gamma_dot)?;
+        check("gamma_dot", &self.gamma_dot, false)?;
         if let Some(t) = &self.temperature {
-            check("temperature", t)?;
+            check("temperature", t, false)?;
         }
         if let Some(d) = &self.diffusivity {
-            check("diffusivity", d)?;
+            check("diffusivity", d, false)?;
+        }
+        if let Some(p) = &self.pressure {
+            check("pressure", p, true)?;
         }
         Ok(())
     }
@@ -356,6 +370,15 @@ pub enum SolveError {
         "effect `{effect}` needs a measured diffusivity profile (dataset column D_msd), the flow          profile has none"
     )]
     MissingDiffusivity {
+        /// The effect that needs it.
+        effect: String,
+    },
+    /// The model needs a measured pressure profile the flow profile lacks.
+    #[error(
+        "effect `{effect}` needs a measured pressure profile (dataset column p), the flow \
+         profile has none"
+    )]
+    MissingPressure {
         /// The effect that needs it.
         effect: String,
     },

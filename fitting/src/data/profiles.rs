@@ -97,6 +97,33 @@ impl Profiles {
         )
     }
 
+    /// The measured pressure `[time][bin]` (column `p`, Pa) as the flow the model sees it
+    /// (`measured_pressure`). `None` without the column.
+    pub fn pressure_t(&self) -> Option<Vec<Vec<f64>>> {
+        let p = self.extra.get("p")?;
+        Some(
+            p.iter()
+                .map(|r| {
+                    r.iter()
+                        .map(|&v| if v.is_finite() { v.max(0.0) } else { 0.0 })
+                        .collect()
+                })
+                .collect(),
+        )
+    }
+
+    /// The time mean per bin of [`Profiles::pressure_t`] (Pa): the pressure of the time-mean
+    /// flow.
+    pub fn pressure(&self) -> Option<Vec<f64>> {
+        let p = self.pressure_t()?;
+        let nt = p.len() as f64;
+        Some(
+            (0..self.n_bins())
+                .map(|k| p.iter().map(|r| r[k]).sum::<f64>() / nt)
+                .collect(),
+        )
+    }
+
     /// Whether the measured shear rate (or temperature) changes with time anywhere.
     pub fn flow_varies_in_time(&self) -> bool {
         let varies = |v: &[Vec<f64>]| {

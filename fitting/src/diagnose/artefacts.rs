@@ -84,6 +84,7 @@ pub(super) fn separating_measurement(
         gamma_dot: profiles.gamma_dot.clone(),
         temperature: profiles.temperature.clone(),
         diffusivity: None,
+        pressure: None,
     };
     let mixture = continuum::Mixture {
         d_small: dataset.d_small,

@@ -369,6 +369,13 @@ pub fn diagnose_fitted(
             ));
             continue;
         }
+        if effect.needs_pressure() && profiles.pressure().is_none() {
+            skipped.push((
+                name,
+                "needs a measured pressure profile (column p), which the dataset lacks".into(),
+            ));
+            continue;
+        }
         let explanation = effect.explanation().to_string();
         match model.clone().with_effect(effect) {
             Ok(m) => tries.push((name, m, explanation)),

@@ -436,6 +436,8 @@ mod tests {
             temperature: f64::NAN,
             dlnt_dy: 0.0,
             diffusivity: f64::NAN,
+            pressure: f64::NAN,
+            pressure_mean: f64::NAN,
             d_small: 0.002,
             d_large: 0.004,
             r1: 0.001,
