@@ -165,6 +165,17 @@ pub struct CoarseGrainArgs {
     /// inertial number `I = gamma_dot d_mix / sqrt(p / rho)` (with the stress columns).
     #[arg(long, value_name = "TYPE=KG_PER_M3", value_delimiter = ',', value_parser = parse_density)]
     pub density: Vec<(u32, f64)>,
+    /// For dumps without per-atom stress: write the pressure `p` (with `p_err` and `I`) as
+    /// the overburden of the measured bed, the weight normal to the base of the flowing
+    /// spheres above each bin centre, `p(y) = rho_s g cos(theta) int_y^H phi dy'` (exact in
+    /// a steady periodic chute), with the chute's inclination `ANGLE_DEG` (degrees, in
+    /// [0, 90)), `--gravity` and `--density` (needed). Refused when the dumps carry stress
+    /// columns (their `p` is the measured one).
+    #[arg(long, value_name = "ANGLE_DEG", allow_hyphen_values = true)]
+    pub overburden: Option<f64>,
+    /// Gravitational acceleration of `--overburden` (m/s^2, > 0).
+    #[arg(long, value_name = "M_PER_S2", default_value_t = 9.81)]
+    pub gravity: f64,
     /// Print one JSON document instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -360,6 +371,15 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         require_axis(&frames, fk, STRIPS_NEED)?;
     }
     let pressure = pressure_columns(&args, &frames, &snaps, &opts, &mut conv)?;
+    if let Some(p) = pressure.as_ref().filter(|p| p.p)
+        && let Some(prov) = conv.dataset.provenance.as_mut()
+    {
+        // Which measurement the dataset's `p` is: the contact stress or the overburden.
+        prov.insert(
+            "pressure_source".into(),
+            format!("{} ({})", p.source, p.columns.join(" ")).into(),
+        );
+    }
     conv.dataset
         .write(&args.out)
         .with_context(|| format!("writing the dataset to {}", args.out.display()))?;
@@ -558,9 +578,10 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
     rows.push(vec![
         "pressure p, inertial number I".into(),
         match &pressure {
-            None => "none (no per-atom stress columns in the dumps)".into(),
+            None => "none (no per-atom stress columns in the dumps, no --overburden)".into(),
             Some(p) => format!(
-                "from {}: p {}, p_err {}, I {}",
+                "{} from {}: p {}, p_err {}, I {}",
+                p.source,
                 p.columns.join(" "),
                 if p.p { "written" } else { "left out" },
                 if p.p_err { "written" } else { "left out" },
@@ -586,74 +607,125 @@ fn pressure_columns(
     opts: &DatasetOptions,
     conv: &mut crate::dataset::Conversion,
 ) -> anyhow::Result<Option<stress::PressureColumns>> {
-    let names: [String; 3] = if args.stress_columns.len() == 3 {
-        [
+    let names: Option<[String; 3]> = if args.stress_columns.len() == 3 {
+        Some([
             args.stress_columns[0].clone(),
             args.stress_columns[1].clone(),
             args.stress_columns[2].clone(),
-        ]
+        ])
     } else {
-        match frames
+        frames
             .first()
             .and_then(|f| stress::detect_columns(&f.columns))
-        {
-            Some(n) => n,
-            None if !args.density.is_empty() => {
-                return Err(UsageError(
-                    "--density is for the inertial number, which needs per-atom stress columns \
-                     (`c_NAME[1..3]` of compute stress/atom, or --stress-columns); the dumps \
-                     have none"
-                        .into(),
-                )
-                .into());
-            }
-            None => return Ok(None),
+    };
+    if let Some(angle) = args.overburden {
+        if let Some(n) = &names {
+            return Err(UsageError(format!(
+                "--overburden is for dumps without per-atom stress, but these carry the stress \
+                 columns {} (the pressure is then taken from them): give one source of p, \
+                 drop --overburden or coarse-grain dumps without stress columns",
+                n.join(" ")
+            ))
+            .into());
         }
-    };
-    let density = if args.density.is_empty() {
-        None
-    } else {
-        let first = &frames[0];
-        let group = |small: bool| -> anyhow::Result<f64> {
-            let mut value: Option<(u32, f64)> = None;
-            let types: std::collections::BTreeSet<u32> = first
-                .atom_type
-                .iter()
-                .copied()
-                .filter(|t| !args.wall_types.contains(t) && args.small_type.contains(t) == small)
-                .collect();
-            for t in types {
-                let Some(&(_, rho)) = args.density.iter().rev().find(|(ty, _)| *ty == t) else {
-                    return Err(UsageError(format!(
-                        "--density gives no density for type {t} (a flowing {} type)",
-                        if small { "small" } else { "large" }
-                    ))
-                    .into());
-                };
-                if let Some((t0, r0)) = value
-                    && r0 != rho
-                {
-                    return Err(UsageError(format!(
-                        "--density: types {t0} and {t} of the {} species have different \
-                         densities ({r0} and {rho} kg/m^3); the inertial number takes one per \
-                         species",
-                        if small { "small" } else { "large" }
-                    ))
-                    .into());
-                }
-                value = Some((t, rho));
-            }
-            Ok(value.map_or(f64::NAN, |v| v.1))
+        if !(angle.is_finite() && (0.0..90.0).contains(&angle)) {
+            return Err(UsageError(format!(
+                "--overburden {angle} is out of range (allowed: the chute's inclination in \
+                 [0, 90) degrees)"
+            ))
+            .into());
+        }
+        if !(args.gravity.is_finite() && args.gravity > 0.0) {
+            return Err(UsageError(format!(
+                "--gravity {} is out of range (allowed: > 0 m/s^2)",
+                args.gravity
+            ))
+            .into());
+        }
+        let Some(density) = species_density(args, frames)? else {
+            return Err(UsageError(
+                "--overburden needs the particle densities (--density TYPE=KG_PER_M3 for \
+                 every flowing type): the weight of the bed is rho g cos(theta) times its \
+                 solid volume"
+                    .into(),
+            )
+            .into());
         };
-        Some(stress::SpeciesDensity {
-            small: group(true)?,
-            large: group(false)?,
-        })
+        return Ok(Some(stress::add_overburden(
+            conv,
+            snaps,
+            opts,
+            density,
+            angle,
+            args.gravity,
+        )));
+    }
+    let names = match names {
+        Some(n) => n,
+        None if !args.density.is_empty() => {
+            return Err(UsageError(
+                "--density is for the pressure and the inertial number, which need per-atom \
+                 stress columns (`c_NAME[1..3]` of compute stress/atom, or --stress-columns) \
+                 or --overburden ANGLE_DEG; the dumps have no stress columns"
+                    .into(),
+            )
+            .into());
+        }
+        None => return Ok(None),
     };
+    let density = species_density(args, frames)?;
     let stress = stress::read_stress(frames, &names).context("reading the stress columns")?;
     Ok(Some(stress::add_pressure(
         conv, snaps, &stress, opts, names, density,
     )))
+}
+
+/// The densities of the two species from `--density` (`None` without it): one per
+/// species, every flowing type of the first frame given.
+fn species_density(
+    args: &CoarseGrainArgs,
+    frames: &[dem::io::dump::DumpFrame],
+) -> anyhow::Result<Option<stress::SpeciesDensity>> {
+    if args.density.is_empty() {
+        return Ok(None);
+    }
+
+    let first = &frames[0];
+    let group = |small: bool| -> anyhow::Result<f64> {
+        let mut value: Option<(u32, f64)> = None;
+        let types: std::collections::BTreeSet<u32> = first
+            .atom_type
+            .iter()
+            .copied()
+            .filter(|t| !args.wall_types.contains(t) && args.small_type.contains(t) == small)
+            .collect();
+        for t in types {
+            let Some(&(_, rho)) = args.density.iter().rev().find(|(ty, _)| *ty == t) else {
+                return Err(UsageError(format!(
+                    "--density gives no density for type {t} (a flowing {} type)",
+                    if small { "small" } else { "large" }
+                ))
+                .into());
+            };
+            if let Some((t0, r0)) = value
+                && r0 != rho
+            {
+                return Err(UsageError(format!(
+                    "--density: types {t0} and {t} of the {} species have different \
+                         densities ({r0} and {rho} kg/m^3); the inertial number takes one per \
+                         species",
+                    if small { "small" } else { "large" }
+                ))
+                .into());
+            }
+            value = Some((t, rho));
+        }
+        Ok(value.map_or(f64::NAN, |v| v.1))
+    };
+    Ok(Some(stress::SpeciesDensity {
+        small: group(true)?,
+        large: group(false)?,
+    }))
 }
 
 /// Checks that the snapshots are of one system and that the type options name atoms of it:

@@ -173,7 +173,7 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<()> {
         let models = DiagnosisModels {
             start: &d.base,
             final_fit: None,
-            suggested: d.candidates.first().filter(|c| c.accepted).map(|c| &c.fit),
+            suggested: d.candidates.iter().find(|c| c.accepted).map(|c| &c.fit),
             discovered: discovery.as_ref().and_then(|x| x.final_fit.as_ref()),
         };
         write_diagnosis(dir, &profiles, &v, &models)?;
@@ -256,7 +256,14 @@ fn diagnosis_report(ds: &Dataset, d: &Diagnosis) -> String {
                 .unwrap_or_else(|| "-".into()),
             format!("{:.4}", c.fit.chi2_red),
             format!("{:.5}", c.fit.rmse),
-            if c.accepted { "yes" } else { "no" }.into(),
+            if c.accepted {
+                "yes"
+            } else if c.refused.is_some() {
+                "refused"
+            } else {
+                "no"
+            }
+            .into(),
             c.fit
                 .predictions
                 .t_S
@@ -276,6 +283,11 @@ fn diagnosis_report(ds: &Dataset, d: &Diagnosis) -> String {
     }
     for c in &d.candidates {
         out.push_str(&format!("  {}: {}\n", c.effect, c.explanation));
+    }
+    for c in &d.candidates {
+        if let Some(why) = &c.refused {
+            out.push_str(&format!("  (refused: {}: {why})\n", c.effect));
+        }
     }
     for (name, why) in &d.skipped {
         out.push_str(&format!("  (not tried: {name}: {why})\n"));

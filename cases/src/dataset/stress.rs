@@ -262,8 +262,12 @@ pub struct SpeciesDensity {
 /// What [`add_pressure`] wrote.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PressureColumns {
-    /// The stress columns read.
-    pub columns: [String; 3],
+    /// Where `p` comes from: `stress` (the per-atom stress columns) or `overburden` (the
+    /// weight of the measured bed above each bin, [`add_overburden`]).
+    pub source: String,
+    /// The stress columns read (stress), or the inputs of the overburden (`angle_deg=..`,
+    /// `gravity=..`).
+    pub columns: Vec<String>,
     /// Whether `p` is a dataset column.
     pub p: bool,
     /// Whether `p_err` is a dataset column.
@@ -286,7 +290,8 @@ pub fn add_pressure(
     density: Option<SpeciesDensity>,
 ) -> PressureColumns {
     let mut out = PressureColumns {
-        columns,
+        source: "stress".into(),
+        columns: columns.to_vec(),
         p: false,
         p_err: false,
         inertial: false,
@@ -348,7 +353,24 @@ pub fn add_pressure(
         }
     }
     let times: Vec<f64> = flow.iter().map(|s| s.time).collect();
-    let ranges = super::windows(&times, opts.window);
+    write_pressure(conv, opts, &times, &series, rho, out)
+}
+
+/// The window means (and errors, by the error model of `c`) of a per-snapshot pressure
+/// series `series[snapshot][bin]` (Pa) at `times`, added to the conversion's rows as `p`,
+/// `p_err` and `I` (module docs); a window with a tensile (negative) mean leaves the columns
+/// out with a note.
+fn write_pressure(
+    conv: &mut super::Conversion,
+    opts: &super::DatasetOptions,
+    times: &[f64],
+    series: &[Vec<f64>],
+    rho: SpeciesDensity,
+    mut out: PressureColumns,
+) -> PressureColumns {
+    let nb = conv.bins;
+    let first_flow = usize::from(opts.initial_snapshot);
+    let ranges = super::windows(times, opts.window);
     let mean: Vec<Vec<f64>> = ranges
         .iter()
         .map(|r| {
@@ -358,8 +380,8 @@ pub fn add_pressure(
         })
         .collect();
     let err: Option<Vec<Vec<f64>>> = if conv.correlated.is_some() {
-        let interval = super::errors::median_interval(&times);
-        Some(super::correlated_errors(&series, &ranges, interval).0)
+        let interval = super::errors::median_interval(times);
+        Some(super::correlated_errors(series, &ranges, interval).0)
     } else if ranges.iter().all(|r| r.len() >= 2) {
         Some(
             ranges
@@ -429,6 +451,105 @@ pub fn add_pressure(
     out.p_err = err.is_some();
     out.inertial = true;
     out
+}
+
+/// The overburden of the measured bed per bin and snapshot (Pa): the weight normal to the
+/// base of the flowing spheres above each bin centre per unit area,
+/// `p(y) = g_n / A sum_i m_i V_i(above y) / V_i`, `g_n = g cos(theta)`, `A` the box
+/// cross-section, `V_i(above y)` the exact part of sphere `i` above the plane (walls left
+/// out). With equal densities this is `rho_s g cos(theta) int_y^inf phi(y') dy'` with the
+/// solid fraction of exact sphere-slab volumes: in a steady periodic chute the y-momentum
+/// balance makes it the normal stress `sigma_yy` exactly (the mean pressure `tr(sigma)/3`
+/// differs from it by the normal-stress differences).
+pub fn overburden_profile(
+    snap: &Snapshot,
+    spec: &ProfileSpec,
+    mass: &[f64],
+    g_normal: f64,
+) -> Vec<f64> {
+    let k = spec.axis.index();
+    let area: f64 = (0..3)
+        .filter(|&a| a != k)
+        .map(|a| snap.box_hi[a] - snap.box_lo[a])
+        .product();
+    let nb = spec.bins;
+    let w = (spec.hi - spec.lo) / nb as f64;
+    let mut above = vec![0.0; nb];
+    for i in 0..snap.len() {
+        if snap.is_wall[i] {
+            continue;
+        }
+        let r = snap.radius[i];
+        let z = snap.position[i][k];
+        let v = snap.volume(i);
+        for (b, a) in above.iter_mut().enumerate() {
+            let y = spec.lo + (b as f64 + 0.5) * w;
+            if z + r <= y {
+                continue;
+            }
+            let frac = if z - r >= y {
+                1.0
+            } else {
+                sphere_slab_volume(r, y - z, r) / v
+            };
+            *a += frac * mass[i];
+        }
+    }
+    above.iter().map(|m| g_normal * m / area).collect()
+}
+
+/// Adds `p` (the overburden of the measured bed, [`overburden_profile`]), `p_err` (its
+/// window errors by the error model of `c`, from the scatter of the bed above each bin) and
+/// `I` to the rows of a conversion made from `snaps` with `opts`, for dumps without stress
+/// columns. `angle_deg` is the chute's inclination, `gravity` the acceleration (m/s^2).
+pub fn add_overburden(
+    conv: &mut super::Conversion,
+    snaps: &[Snapshot],
+    opts: &super::DatasetOptions,
+    rho: SpeciesDensity,
+    angle_deg: f64,
+    gravity: f64,
+) -> PressureColumns {
+    let out = PressureColumns {
+        source: "overburden".into(),
+        columns: vec![
+            format!("angle_deg={angle_deg}"),
+            format!("gravity={gravity}"),
+        ],
+        p: false,
+        p_err: false,
+        inertial: false,
+        notes: Vec::new(),
+    };
+    let nb = conv.bins;
+    let mut spec = ProfileSpec::new(
+        opts.axis,
+        conv.geometry.base,
+        conv.geometry.base + conv.geometry.height,
+        nb,
+    );
+    spec.flow_axis = opts.flow_axis;
+    let g_normal = gravity * angle_deg.to_radians().cos();
+    let first_flow = usize::from(opts.initial_snapshot);
+    let flow = &snaps[first_flow..];
+    let series: Vec<Vec<f64>> = flow
+        .iter()
+        .map(|sn| {
+            let mass: Vec<f64> = (0..sn.len())
+                .map(|i| {
+                    let r = if opts.small_species.contains(&sn.species[i]) {
+                        rho.small
+                    } else {
+                        rho.large
+                    };
+                    r * sn.volume(i)
+                })
+                .collect();
+            overburden_profile(sn, &spec, &mass, g_normal)
+        })
+        .collect();
+    let times: Vec<f64> = flow.iter().map(|s| s.time).collect();
+    write_pressure(conv, opts, &times, &series, rho, out)
 }
 
 #[cfg(test)]

@@ -29,6 +29,7 @@ use std::sync::Arc;
 
 mod artefacts;
 mod auto;
+pub mod identify;
 mod refine;
 
 use artefacts::{artefact_tries, separating_measurement};
@@ -201,6 +202,10 @@ pub struct Candidate {
     pub artefact: bool,
     /// The measurement model of the refit.
     pub measurement: Measurement,
+    /// Why the candidate is refused although its statistics meet the acceptance rule: its
+    /// parameters are not identified against the model's current terms ([`identify`]);
+    /// `None` when it is not refused.
+    pub refused: Option<String>,
 }
 
 /// A verdict on a model.
@@ -279,6 +284,7 @@ impl Diagnosis {
                     "explanation": c.explanation,
                     "effects": c.fit.effects,
                     "artefact": c.artefact,
+                    "refused": c.refused,
                     "refined": c.fit.refined,
                     "measurement": c.measurement,
                 })
@@ -471,6 +477,7 @@ pub fn diagnose_fitted(
                 model: m.clone(),
                 artefact: false,
                 measurement: base.measurement,
+                refused: None,
             };
             judge(&mut c, &base, opts);
             Ok(c)
@@ -534,6 +541,7 @@ pub fn diagnose_fitted(
                 model: model.clone(),
                 artefact: true,
                 measurement: *meas,
+                refused: None,
             };
             judge(&mut c, &base, opts);
             Ok(Some(c))
@@ -560,6 +568,24 @@ pub fn diagnose_fitted(
             opts,
         );
     }
+    // A candidate the rule would take whose parameters are not identified against the
+    // model's terms is refused (it duplicates one of them).
+    let n_old = base.n_params;
+    candidates
+        .par_iter_mut()
+        .filter(|c| c.accepted && !c.artefact)
+        .for_each(|c| {
+            match identify::check(dataset, profiles, c, n_old, &opts.fit) {
+                Ok(Some(why)) => {
+                    c.accepted = false;
+                    c.refused = Some(why);
+                }
+                Ok(None) => {}
+                // The check itself could not run (the model failed next to its optimum):
+                // the candidate keeps its verdict.
+                Err(_) => {}
+            }
+        });
     candidates.sort_by(|a, b| a.delta_aic.total_cmp(&b.delta_aic));
     let mut indistinguishable = Vec::new();
     let mut distinguish = Vec::new();
@@ -585,7 +611,13 @@ pub fn diagnose_fitted(
         }
         None => (Verdict::Unexplained, None),
     };
-    let summary = summarise(&base, &residuals, verdict, best_accepted, opts);
+    // Refused candidates that would have competed with the outcome (better AIC than it).
+    let bar = best_accepted.map_or(f64::INFINITY, |c| c.delta_aic);
+    let refused: Vec<&Candidate> = candidates
+        .iter()
+        .filter(|c| c.refused.is_some() && c.delta_aic < bar)
+        .collect();
+    let summary = summarise(&base, &residuals, verdict, best_accepted, &refused, opts);
     let best = best_accepted.or(candidates.first());
     let (verdict, suggested, summary) = crate::diagnose_guard::review(
         profiles,
@@ -612,6 +644,7 @@ fn summarise(
     res: &ResidualAnalysis,
     verdict: Verdict,
     best: Option<&Candidate>,
+    refused: &[&Candidate],
     opts: &DiagnoseOptions,
 ) -> String {
     let model = base.effects.join(" + ");
@@ -656,6 +689,11 @@ fn summarise(
             .map(|r| r.text.as_str())
             .collect();
         s.push_str(&texts.join("; "));
+    }
+    for c in refused {
+        if let Some(why) = &c.refused {
+            s.push_str(&format!("; `{}` refused: {why}", c.effect));
+        }
     }
     if base.leaves_unit_interval {
         s.push_str(&format!(

@@ -1,0 +1,155 @@
+//! `segflow coarse-grain --overburden`: the pressure of dumps without stress columns as the
+//! weight of the measured bed above each bin centre. On the LIGGGHTS fixture with its stress
+//! columns stripped, `p` is `rho g cos(theta)` times the integral of the measured solid
+//! fraction above each bin centre; the dataset says which source its `p` has; dumps with
+//! stress columns and `--overburden` are refused, and so is `--overburden` without densities.
+
+use fitting::data::Dataset;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn segflow() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_segflow"))
+}
+
+fn sample() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/liggghts_stress")
+}
+
+/// The fixture's dumps without their three stress columns.
+fn stripped_copy(dir: &Path) {
+    for name in ["flow_769250.dump", "flow_769300.dump"] {
+        let mut text = String::new();
+        flate2::read::GzDecoder::new(
+            std::fs::File::open(sample().join(format!("{name}.gz"))).unwrap(),
+        )
+        .read_to_string(&mut text)
+        .unwrap();
+        let mut out = String::new();
+        let mut atoms = false;
+        for line in text.lines() {
+            let f: Vec<&str> = line.split_whitespace().collect();
+            if line.starts_with("ITEM:") {
+                atoms = line.starts_with("ITEM: ATOMS");
+                if atoms {
+                    // "ITEM: ATOMS" and the nine columns before the stress.
+                    out.push_str(&f[..11].join(" "));
+                } else {
+                    out.push_str(line);
+                }
+            } else if atoms {
+                out.push_str(&f[..9].join(" "));
+            } else {
+                out.push_str(line);
+            }
+            out.push('\n');
+        }
+        std::fs::File::create(dir.join(name))
+            .unwrap()
+            .write_all(out.as_bytes())
+            .unwrap();
+    }
+}
+
+fn coarse_grain(dumps: &Path, out: &Path, extra: &[&str]) -> (bool, String, String) {
+    let o = segflow()
+        .arg("coarse-grain")
+        .arg(dumps)
+        .args(["--small-type", "1", "--wall-types", "3"])
+        .args(["--timestep-size", "1.3e-5", "--json", "--bins", "10"])
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn the_overburden_is_the_weight_of_the_measured_bed() {
+    let dir = tempfile::tempdir().unwrap();
+    let dumps = dir.path().join("dumps");
+    std::fs::create_dir(&dumps).unwrap();
+    stripped_copy(&dumps);
+    let out = dir.path().join("over");
+    let (ok, stdout, stderr) = coarse_grain(
+        &dumps.join("flow_*.dump"),
+        &out,
+        &["--overburden", "24", "--density", "1=2500,2=2500"],
+    );
+    assert!(ok, "{stderr}");
+    let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(report["pressure"]["source"], "overburden", "{report}");
+    assert_eq!(report["pressure"]["p"], true, "{report}");
+    assert_eq!(report["pressure"]["inertial"], true, "{report}");
+    let ds = Dataset::load(&out).unwrap();
+    let source = ds.provenance.as_ref().unwrap()["pressure_source"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(source.starts_with("overburden"), "{source}");
+    let prof = ds.profiles().unwrap();
+    let nb = prof.n_bins();
+    let width = ds.height / nb as f64;
+    let g = 9.81 * 24f64.to_radians().cos();
+    for t in 0..prof.times.len() {
+        let phi: Vec<f64> = prof.row[t]
+            .iter()
+            .map(|&i| ds.rows[i].phi.unwrap())
+            .collect();
+        let p = &prof.extra["p"][t];
+        // Monotone: the deeper, the more weight above.
+        assert!(p.windows(2).all(|w| w[0] > w[1]), "{p:?}");
+        // rho g cos(theta) int_y^H phi dy with phi constant in each bin: the exact
+        // sphere-slab weight differs by the profile's curvature within a bin and by the
+        // spheres above H (a dilute few), so the interior bins agree to a few per cent.
+        for b in 1..nb - 1 {
+            let want = 2500.0 * g * width * (0.5 * phi[b] + phi[b + 1..].iter().sum::<f64>());
+            assert!(
+                (p[b] / want - 1.0).abs() < 0.05,
+                "time {t} bin {b}: p {} vs {want}",
+                p[b]
+            );
+        }
+    }
+}
+
+#[test]
+fn one_source_of_pressure_at_a_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("both");
+    let (ok, _, stderr) = coarse_grain(
+        &sample().join("flow_*.dump.gz"),
+        &out,
+        &["--overburden", "24", "--density", "1=2500,2=2500"],
+    );
+    assert!(!ok);
+    assert!(
+        stderr.contains("--overburden") && stderr.contains("c_str[1]"),
+        "{stderr}"
+    );
+    assert!(!out.join("dataset.toml").exists());
+    let dumps = dir.path().join("dumps");
+    std::fs::create_dir(&dumps).unwrap();
+    stripped_copy(&dumps);
+    let (ok, _, stderr) = coarse_grain(&dumps.join("flow_*.dump"), &out, &["--overburden", "24"]);
+    assert!(!ok);
+    assert!(stderr.contains("--density"), "{stderr}");
+    let (ok, _, stderr) = coarse_grain(
+        &dumps.join("flow_*.dump"),
+        &out,
+        &["--overburden", "95", "--density", "1=2500,2=2500"],
+    );
+    assert!(!ok);
+    assert!(stderr.contains("--overburden 95"), "{stderr}");
+    // Without a source the dataset has no p (and says so).
+    let (ok, stdout, stderr) = coarse_grain(&dumps.join("flow_*.dump"), &out, &[]);
+    assert!(ok, "{stderr}");
+    let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(report["pressure"].is_null(), "{report}");
+}
