@@ -13,7 +13,8 @@
 //! difference in optimiser coordinates, one-sided inward at a bound, on the full solver),
 //! and its pseudo-inverse `F^+`. The candidate is refused when a new parameter's multiple
 //! correlation with all the other parameters, `R = sqrt(1 - 1 / (F_ii (F^+)_ii))`, exceeds
-//! [`MAX_CORRELATION`] (the data fix it only through the others), or it lies along a
+//! [`MAX_CORRELATION`] (the data fix it only through the others) while its 95 % interval is
+//! wider than [`MAX_RELATIVE_HALF_WIDTH`] of its value or absent (at a bound), or it lies along a
 //! direction of `F` whose eigenvalue is below [`MIN_EIGENVALUE_RATIO`] of the largest
 //! (near-singular: not determined at all). The reason names the parameter of its largest
 //! pairwise correlation `r_ij = (F^+)_ij / sqrt((F^+)_ii (F^+)_jj)` and its term.
@@ -27,6 +28,10 @@ use crate::problem::{ContinuumForward, Forward};
 /// above which it counts as not identified (a variance inflation above 500; documented in
 /// docs/fitting.md).
 pub const MAX_CORRELATION: f64 = 0.999;
+
+/// Half-width of a new parameter's 95 % interval, relative to its value, above which a
+/// parameter that depends on the others ([`MAX_CORRELATION`]) is refused.
+pub const MAX_RELATIVE_HALF_WIDTH: f64 = 0.5;
 
 /// Eigenvalue of the Fisher matrix, relative to its largest, below which a direction is not
 /// determined by the data (the rank test of the engine's covariance, `1e-12`, is for
@@ -87,8 +92,8 @@ pub(super) fn check(
     };
     let h = opts.engine.fd_step.max(1e-6);
     let mut cols: Vec<Vec<f64>> = Vec::with_capacity(k);
-    for i in 0..k {
-        let (lo, hi) = specs[i].internal_bounds();
+    for (i, spec) in specs.iter().enumerate() {
+        let (lo, hi) = spec.internal_bounds();
         let mut up = u0.clone();
         let mut dn = u0.clone();
         up[i] = (u0[i] + h).min(hi);
@@ -167,13 +172,27 @@ pub(super) fn check(
             worst = Some((big_r, i, j, r));
         }
     }
+    // Dependent on the others and, on its own scale, not determined: no interval (at a
+    // bound), or a 95 % interval wider than the value itself (half-width above
+    // MAX_RELATIVE_HALF_WIDTH of |value|).
+    let loose = |i: usize| -> bool {
+        let p = &c.fit.params[i];
+        match p.ci95 {
+            None => true,
+            Some([lo, hi]) => 0.5 * (hi - lo) > MAX_RELATIVE_HALF_WIDTH * p.value.abs(),
+        }
+    };
     Ok(match worst {
-        Some((big_r, i, j, r)) if big_r > MAX_CORRELATION => Some(format!(
+        Some((big_r, i, j, r)) if big_r > MAX_CORRELATION && loose(i) => Some(format!(
             "not identified: its parameter `{}` is determined by the model's other parameters \
-             (multiple correlation {big_r:.5} > {MAX_CORRELATION}; most with {}, r = {r:.4}): \
-             it duplicates `{}`",
+             (multiple correlation {big_r:.5} > {MAX_CORRELATION}; most with {}, r = {r:.4}) \
+             and not by the data on its own scale ({}): it duplicates `{}`",
             names[i],
             term(j),
+            match c.fit.params[i].ci95 {
+                None => "no interval: at a bound".to_string(),
+                Some([lo, hi]) => format!("{:.4} [{lo:.4}, {hi:.4}]", c.fit.params[i].value),
+            },
             owner.get(j).map(String::as_str).unwrap_or("?"),
         )),
         _ => None,

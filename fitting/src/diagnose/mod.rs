@@ -575,15 +575,11 @@ pub fn diagnose_fitted(
         .par_iter_mut()
         .filter(|c| c.accepted && !c.artefact)
         .for_each(|c| {
-            match identify::check(dataset, profiles, c, n_old, &opts.fit) {
-                Ok(Some(why)) => {
-                    c.accepted = false;
-                    c.refused = Some(why);
-                }
-                Ok(None) => {}
-                // The check itself could not run (the model failed next to its optimum):
-                // the candidate keeps its verdict.
-                Err(_) => {}
+            // Where the check itself cannot run (the model fails next to its optimum) the
+            // candidate keeps its verdict.
+            if let Ok(Some(why)) = identify::check(dataset, profiles, c, n_old, &opts.fit) {
+                c.accepted = false;
+                c.refused = Some(why);
             }
         });
     candidates.sort_by(|a, b| a.delta_aic.total_cmp(&b.delta_aic));
