@@ -18,6 +18,7 @@ fn a_candidate_that_duplicates_a_term_is_refused() {
     let ds = synthesize(&truth_model, &[2.0, 4.0, 2.0], &s).unwrap();
     let opts = DiagnoseOptions {
         library: Library::literature(),
+        refuse_unidentified: true,
         ..DiagnoseOptions::default()
     };
     let start = Model::from_names(&["asymmetric"]).unwrap();

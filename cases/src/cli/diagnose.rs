@@ -61,6 +61,7 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<()> {
     let ds = load_dataset(&args.dataset)?;
     let mut opts = DiagnoseOptions {
         library: args.measurement.library(),
+        refuse_unidentified: true,
         ..DiagnoseOptions::default()
     };
     opts.fit.measurement = args.measurement.measurement();
