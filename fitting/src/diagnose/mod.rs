@@ -29,6 +29,7 @@ use std::sync::Arc;
 
 mod artefacts;
 mod auto;
+pub mod identify;
 mod refine;
 
 use artefacts::{artefact_tries, separating_measurement};
@@ -159,6 +160,11 @@ pub struct DiagnoseOptions {
     pub indistinguishable_aic: f64,
     /// `chi^2_red` at or below which a model can be adequate (default 1.5).
     pub adequate_chi2_red: f64,
+    /// Refuse a candidate whose parameters are not identified against the model's terms
+    /// ([`identify`]). Default `false` in the library (with it on, the seeded replica test
+    /// `tests/fitting_replicas.rs` selects differently, not yet understood); `segflow
+    /// diagnose` turns it on.
+    pub refuse_unidentified: bool,
 }
 
 impl Default for DiagnoseOptions {
@@ -170,6 +176,7 @@ impl Default for DiagnoseOptions {
             accept_p: 1e-3,
             indistinguishable_aic: 2.0,
             adequate_chi2_red: 1.5,
+            refuse_unidentified: false,
         }
     }
 }
@@ -201,6 +208,10 @@ pub struct Candidate {
     pub artefact: bool,
     /// The measurement model of the refit.
     pub measurement: Measurement,
+    /// Why the candidate is refused although its statistics meet the acceptance rule: its
+    /// parameters are not identified against the model's current terms ([`identify`]);
+    /// `None` when it is not refused.
+    pub refused: Option<String>,
 }
 
 /// A verdict on a model.
@@ -279,6 +290,7 @@ impl Diagnosis {
                     "explanation": c.explanation,
                     "effects": c.fit.effects,
                     "artefact": c.artefact,
+                    "refused": c.refused,
                     "refined": c.fit.refined,
                     "measurement": c.measurement,
                 })
@@ -366,6 +378,13 @@ pub fn diagnose_fitted(
                 name,
                 "needs a measured diffusivity profile (column D_msd), which the dataset lacks"
                     .into(),
+            ));
+            continue;
+        }
+        if effect.needs_pressure() && profiles.pressure().is_none() {
+            skipped.push((
+                name,
+                "needs a measured pressure profile (column p), which the dataset lacks".into(),
             ));
             continue;
         }
@@ -464,6 +483,7 @@ pub fn diagnose_fitted(
                 model: m.clone(),
                 artefact: false,
                 measurement: base.measurement,
+                refused: None,
             };
             judge(&mut c, &base, opts);
             Ok(c)
@@ -527,6 +547,7 @@ pub fn diagnose_fitted(
                 model: model.clone(),
                 artefact: true,
                 measurement: *meas,
+                refused: None,
             };
             judge(&mut c, &base, opts);
             Ok(Some(c))
@@ -553,6 +574,20 @@ pub fn diagnose_fitted(
             opts,
         );
     }
+    // A candidate the rule would take whose parameters are not identified against the
+    // model's terms is refused (it duplicates one of them).
+    let n_old = base.n_params;
+    candidates
+        .par_iter_mut()
+        .filter(|c| opts.refuse_unidentified && c.accepted && !c.artefact)
+        .for_each(|c| {
+            // Where the check itself cannot run (the model fails next to its optimum) the
+            // candidate keeps its verdict.
+            if let Ok(Some(why)) = identify::check(dataset, profiles, c, n_old, &opts.fit) {
+                c.accepted = false;
+                c.refused = Some(why);
+            }
+        });
     candidates.sort_by(|a, b| a.delta_aic.total_cmp(&b.delta_aic));
     let mut indistinguishable = Vec::new();
     let mut distinguish = Vec::new();
@@ -578,7 +613,13 @@ pub fn diagnose_fitted(
         }
         None => (Verdict::Unexplained, None),
     };
-    let summary = summarise(&base, &residuals, verdict, best_accepted, opts);
+    // Refused candidates that would have competed with the outcome (better AIC than it).
+    let bar = best_accepted.map_or(f64::INFINITY, |c| c.delta_aic);
+    let refused: Vec<&Candidate> = candidates
+        .iter()
+        .filter(|c| c.refused.is_some() && c.delta_aic < bar)
+        .collect();
+    let summary = summarise(&base, &residuals, verdict, best_accepted, &refused, opts);
     let best = best_accepted.or(candidates.first());
     let (verdict, suggested, summary) = crate::diagnose_guard::review(
         profiles,
@@ -605,6 +646,7 @@ fn summarise(
     res: &ResidualAnalysis,
     verdict: Verdict,
     best: Option<&Candidate>,
+    refused: &[&Candidate],
     opts: &DiagnoseOptions,
 ) -> String {
     let model = base.effects.join(" + ");
@@ -649,6 +691,11 @@ fn summarise(
             .map(|r| r.text.as_str())
             .collect();
         s.push_str(&texts.join("; "));
+    }
+    for c in refused {
+        if let Some(why) = &c.refused {
+            s.push_str(&format!("; `{}` refused: {why}", c.effect));
+        }
     }
     if base.leaves_unit_interval {
         s.push_str(&format!(
