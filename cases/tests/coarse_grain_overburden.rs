@@ -107,8 +107,11 @@ fn the_overburden_is_the_weight_of_the_measured_bed() {
         assert!(p.windows(2).all(|w| w[0] > w[1]), "{p:?}");
         // rho g cos(theta) int_y^H phi dy with phi constant in each bin: the exact
         // sphere-slab weight differs by the profile's curvature within a bin and by the
-        // spheres above H (a dilute few), so the interior bins agree to a few per cent.
-        for b in 1..nb - 1 {
+        // spheres above H (a dilute few), so the interior bins agree to a few per cent. The
+        // bin below the surface bin is left out: there phi falls to zero inside the bins
+        // above it, and the bin-constant sum of this reference (not the sphere-slab weight
+        // of the code) is off by about 10 %.
+        for b in 1..nb - 2 {
             let want = 2500.0 * g * width * (0.5 * phi[b] + phi[b + 1..].iter().sum::<f64>());
             assert!(
                 (p[b] / want - 1.0).abs() < 0.05,

@@ -475,7 +475,7 @@ pub fn overburden_profile(
     let nb = spec.bins;
     let w = (spec.hi - spec.lo) / nb as f64;
     let mut above = vec![0.0; nb];
-    for i in 0..snap.len() {
+    for (i, &m) in mass.iter().enumerate().take(snap.len()) {
         if snap.is_wall[i] {
             continue;
         }
@@ -492,7 +492,7 @@ pub fn overburden_profile(
             } else {
                 sphere_slab_volume(r, y - z, r) / v
             };
-            *a += frac * mass[i];
+            *a += frac * m;
         }
     }
     above.iter().map(|m| g_normal * m / area).collect()
