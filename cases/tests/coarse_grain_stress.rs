@@ -219,3 +219,66 @@ fn bins_and_bin_width_exclude_each_other() {
     let n = report["bins"].as_u64().unwrap() as f64;
     assert!((w - 1.0).abs() < 0.5 / (n - 1.0), "{report}");
 }
+
+#[test]
+fn a_series_whose_first_frame_has_no_stress_says_so() {
+    // The first dump without the stress columns, the second with them (a run continued with
+    // `compute stress/atom`): the concentration dataset is written, with a warning naming the
+    // frame that carries the columns and the two ways to get p, and without a `p` column.
+    let dir = tempfile::tempdir().unwrap();
+    let dumps = dir.path().join("dumps");
+    std::fs::create_dir(&dumps).unwrap();
+    let strip = |text: &str| -> String {
+        let mut out = String::new();
+        let mut atoms = false;
+        for line in text.lines() {
+            if line.starts_with("ITEM:") {
+                atoms = line.starts_with("ITEM: ATOMS");
+                let l = if atoms {
+                    line.split_whitespace()
+                        .filter(|w| !w.starts_with("c_str"))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                } else {
+                    line.to_string()
+                };
+                out.push_str(&l);
+            } else if atoms {
+                let f: Vec<&str> = line.split_whitespace().collect();
+                out.push_str(&f[..9].join(" "));
+            } else {
+                out.push_str(line);
+            }
+            out.push('\n');
+        }
+        out
+    };
+    let first = gunzip(&sample().join("flow_769250.dump.gz"));
+    std::fs::write(dumps.join("flow_769250.dump"), strip(&first)).unwrap();
+    let second = gunzip(&sample().join("flow_769300.dump.gz"));
+    std::fs::write(dumps.join("flow_769300.dump"), second).unwrap();
+    let out = dir.path().join("mixed");
+    let (ok, stdout, stderr) = coarse_grain(
+        &dumps.join("flow_*.dump"),
+        &out,
+        &["--bins", "8", "--initial"],
+    );
+    assert!(ok, "{stderr}");
+    assert!(
+        stderr.contains("mixed")
+            && stderr.contains("flow_769300.dump")
+            && stderr.contains("c_str[1]")
+            && stderr.contains("--overburden"),
+        "{stderr}"
+    );
+    let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(
+        report["pressure"].is_null() || report["pressure"]["p"] == false,
+        "{report}"
+    );
+    let ds = Dataset::load(&out).unwrap();
+    assert!(
+        ds.rows.iter().all(|r| !r.extra.contains_key("p")),
+        "a p column was written"
+    );
+}

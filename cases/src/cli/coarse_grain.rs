@@ -618,6 +618,29 @@ fn pressure_columns(
             .first()
             .and_then(|f| stress::detect_columns(&f.columns))
     };
+    if names.is_none()
+        && args.overburden.is_none()
+        && let Some((f, n)) = frames
+            .iter()
+            .find_map(|f| stress::detect_columns(&f.columns).map(|n| (f, n)))
+    {
+        // Not an error: the concentration columns do not need the stress, and a series
+        // continued with stress dumps is a common way to add it.
+        let first = &frames[0];
+        eprintln!(
+            "warning: the dump series is mixed: {}:{} (timestep {}) carries the stress columns \
+             {}, the first frame {}:{} (timestep {}) does not, so the dataset gets no pressure \
+             column; coarse-grain the frames with stress alone for p from the contact stress, \
+             or give --overburden ANGLE_DEG (with --density) for p from the weight of the bed",
+            f.source.display(),
+            f.line,
+            f.timestep,
+            n.join(" "),
+            first.source.display(),
+            first.line,
+            first.timestep
+        );
+    }
     if let Some(angle) = args.overburden {
         if let Some(n) = &names {
             return Err(UsageError(format!(

@@ -297,14 +297,7 @@ pub fn add_pressure(
         inertial: false,
         notes: Vec::new(),
     };
-    let nb = conv.bins;
-    let mut spec = ProfileSpec::new(
-        opts.axis,
-        conv.geometry.base,
-        conv.geometry.base + conv.geometry.height,
-        nb,
-    );
-    spec.flow_axis = opts.flow_axis;
+    let mut spec = layer_bins(conv, opts);
     spec.small_species = opts.small_species.clone();
     if let Some(rho) = density {
         let species = snaps
@@ -521,14 +514,7 @@ pub fn add_overburden(
         inertial: false,
         notes: Vec::new(),
     };
-    let nb = conv.bins;
-    let mut spec = ProfileSpec::new(
-        opts.axis,
-        conv.geometry.base,
-        conv.geometry.base + conv.geometry.height,
-        nb,
-    );
-    spec.flow_axis = opts.flow_axis;
+    let spec = layer_bins(conv, opts);
     let g_normal = gravity * angle_deg.to_radians().cos();
     let first_flow = usize::from(opts.initial_snapshot);
     let flow = &snaps[first_flow..];
@@ -550,6 +536,18 @@ pub fn add_overburden(
         .collect();
     let times: Vec<f64> = flow.iter().map(|s| s.time).collect();
     write_pressure(conv, opts, &times, &series, rho, out)
+}
+
+/// The bins of the layer the concentration columns use (base to surface, `conv.bins`).
+fn layer_bins(conv: &super::Conversion, opts: &super::DatasetOptions) -> ProfileSpec {
+    let mut spec = ProfileSpec::new(
+        opts.axis,
+        conv.geometry.base,
+        conv.geometry.base + conv.geometry.height,
+        conv.bins,
+    );
+    spec.flow_axis = opts.flow_axis;
+    spec
 }
 
 #[cfg(test)]
