@@ -192,11 +192,7 @@ impl Effect for LocalShearDiffusion {
         0.0
     }
     fn apply(&self, _p: &[f64], sites: &[Site], _c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
-        for ((d, dd), s) in acc.dfac.iter_mut().zip(&mut acc.dfac_dc).zip(sites) {
-            let f = s.gamma_dot / s.gbar;
-            *d *= f;
-            *dd *= f;
-        }
+        acc.scale_diffusivity(sites, |s| s.gamma_dot / s.gbar);
     }
 }
 
@@ -223,11 +219,7 @@ impl Effect for LocalShearSegregation {
         0.0
     }
     fn apply(&self, _p: &[f64], sites: &[Site], _c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
-        for ((v, vd), s) in acc.vfac.iter_mut().zip(&mut acc.vfac_dc).zip(sites) {
-            let f = s.gamma_dot / s.gbar;
-            *v *= f;
-            *vd *= f;
-        }
+        acc.scale_velocity(sites, |s| s.gamma_dot / s.gbar);
     }
 }
 
@@ -389,11 +381,7 @@ impl Effect for MeasuredDiffusion {
         0.0
     }
     fn apply(&self, p: &[f64], sites: &[Site], _c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
-        for ((d, dd), s) in acc.dfac.iter_mut().zip(&mut acc.dfac_dc).zip(sites) {
-            let f = p[0] * s.diffusivity / s.d0;
-            *d *= f;
-            *dd *= f;
-        }
+        acc.scale_diffusivity(sites, |s| p[0] * s.diffusivity / s.d0);
     }
 }
 
@@ -450,11 +438,7 @@ impl Effect for MeasuredPressure {
         0.0
     }
     fn apply(&self, p: &[f64], sites: &[Site], _c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
-        for ((v, vd), s) in acc.vfac.iter_mut().zip(&mut acc.vfac_dc).zip(sites) {
-            let f = Self::factor(p, s);
-            *v *= f;
-            *vd *= f;
-        }
+        acc.scale_velocity(sites, |s| Self::factor(p, s));
     }
 }
 
@@ -508,10 +492,6 @@ impl Effect for KineticDiffusion {
         0.0
     }
     fn apply(&self, p: &[f64], sites: &[Site], _c: &[f64], _g: &[f64], acc: &mut FaceTerms) {
-        for ((d, dd), s) in acc.dfac.iter_mut().zip(&mut acc.dfac_dc).zip(sites) {
-            let f = Self::factor(p, s);
-            *d *= f;
-            *dd *= f;
-        }
+        acc.scale_diffusivity(sites, |s| Self::factor(p, s));
     }
 }

@@ -131,6 +131,27 @@ impl FaceTerms {
         self.dfac.is_empty()
     }
 
+    /// Multiplies the diffusivity factor (and its `c`-derivative) at every face by
+    /// `f(site)`, a factor that does not depend on `c`: the vectorised form of an effect's
+    /// `diffusivity_factor` with a zero `diffusivity_factor_dc`.
+    pub fn scale_diffusivity(&mut self, sites: &[Site], f: impl Fn(&Site) -> f64) {
+        for ((d, dd), s) in self.dfac.iter_mut().zip(&mut self.dfac_dc).zip(sites) {
+            let k = f(s);
+            *d *= k;
+            *dd *= k;
+        }
+    }
+
+    /// Multiplies the velocity factor (and its `c`-derivative) at every face by `f(site)`,
+    /// a factor that does not depend on `c` (see [`FaceTerms::scale_diffusivity`]).
+    pub fn scale_velocity(&mut self, sites: &[Site], f: impl Fn(&Site) -> f64) {
+        for ((v, vd), s) in self.vfac.iter_mut().zip(&mut self.vfac_dc).zip(sites) {
+            let k = f(s);
+            *v *= k;
+            *vd *= k;
+        }
+    }
+
     /// Neutral values: factors 1, sums 0, strength `beta`.
     pub fn reset(&mut self, beta: f64) {
         self.dfac.fill(1.0);
