@@ -8,17 +8,8 @@ use continuum::Model;
 use fitting::synth::{SynthSpec, synthesize};
 use fitting::{DiagnoseOptions, FitOptions, Library, diagnose, fit_model};
 
-fn within(fit: &fitting::Fit, name: &str, truth: f64) {
-    let p = fit.param(name).unwrap();
-    let [lo, hi] = p
-        .ci95
-        .unwrap_or_else(|| panic!("{name} has no interval: {p:?}"));
-    assert!(
-        lo <= truth && truth <= hi,
-        "{name} = {} [{lo}, {hi}], truth {truth}",
-        p.value
-    );
-}
+mod common;
+use common::within;
 
 #[test]
 fn fan_schlick_with_a_shear_floor_is_recovered() {

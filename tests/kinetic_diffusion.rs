@@ -7,6 +7,9 @@ use continuum::{FlowProfile, Mixture, Model, Problem, SolverOptions, solve_bins}
 use fitting::synth::{SynthSpec, synthesize};
 use fitting::{DiagnoseOptions, FitOptions, Library, diagnose, fit_model};
 
+mod common;
+use common::within;
+
 /// A granular temperature rising tenfold from base to surface (m^2/s^2): with `k_K = 0.01`
 /// and `d_m = 3 mm` the diffusivity rises from about 1.0e-7 to 4.1e-7 m^2/s, around the base
 /// model's `D0 = 0.01 R1^2 gbar = 2e-7 m^2/s`.
@@ -14,18 +17,6 @@ fn rising(nb: usize) -> Vec<f64> {
     (0..nb)
         .map(|k| 1e-5 * (1.0 + 18.0 * (k as f64 + 0.5) / nb as f64))
         .collect()
-}
-
-fn within(fit: &fitting::Fit, name: &str, truth: f64) {
-    let p = fit.param(name).unwrap();
-    let [lo, hi] = p
-        .ci95
-        .unwrap_or_else(|| panic!("{name} has no interval: {p:?}"));
-    assert!(
-        lo <= truth && truth <= hi,
-        "{name} = {} [{lo}, {hi}], truth {truth}",
-        p.value
-    );
 }
 
 #[test]

@@ -8,6 +8,9 @@ use continuum::{FlowProfile, Mixture, Model, Problem, SolverOptions, solve_bins}
 use fitting::synth::{SynthSpec, synthesize, synthesize_with_diffusivity};
 use fitting::{DiagnoseOptions, FitOptions, Library, diagnose, fit_model};
 
+mod common;
+use common::within;
+
 /// A measured diffusivity rising tenfold from base to surface (m^2/s), about 2.5 times the
 /// base model's `D0 = 0.01 R1^2 gbar = 2e-7 m^2/s` on average: the depth shape of the DEM
 /// chutes' `D_msd`, exaggerated.
@@ -15,18 +18,6 @@ fn rising(nb: usize) -> Vec<f64> {
     (0..nb)
         .map(|k| 1.5e-7 + 1.35e-6 * (k as f64 + 0.5) / nb as f64)
         .collect()
-}
-
-fn within(fit: &fitting::Fit, name: &str, truth: f64) {
-    let p = fit.param(name).unwrap();
-    let [lo, hi] = p
-        .ci95
-        .unwrap_or_else(|| panic!("{name} has no interval: {p:?}"));
-    assert!(
-        lo <= truth && truth <= hi,
-        "{name} = {} [{lo}, {hi}], truth {truth}",
-        p.value
-    );
 }
 
 #[test]

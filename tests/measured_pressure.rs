@@ -8,6 +8,9 @@ use continuum::{FlowProfile, Mixture, Model, Problem, SolverOptions, solve_bins}
 use fitting::synth::{SynthSpec, synthesize, synthesize_with_measured};
 use fitting::{DiagnoseOptions, FitOptions, Library, diagnose, fit_model};
 
+mod common;
+use common::within;
+
 /// A pressure that falls from about 620 Pa at the base to 20 Pa at the surface, quadratic in
 /// depth (Pa): not the linear overburden of a uniform layer, so `pressure_scaling` (that
 /// overburden in closed form) cannot stand in for it.
@@ -18,18 +21,6 @@ fn loaded(nb: usize) -> Vec<f64> {
             20.0 + 600.0 * z * z
         })
         .collect()
-}
-
-fn within(fit: &fitting::Fit, name: &str, truth: f64) {
-    let p = fit.param(name).unwrap();
-    let [lo, hi] = p
-        .ci95
-        .unwrap_or_else(|| panic!("{name} has no interval: {p:?}"));
-    assert!(
-        lo <= truth && truth <= hi,
-        "{name} = {} [{lo}, {hi}], truth {truth}",
-        p.value
-    );
 }
 
 #[test]
