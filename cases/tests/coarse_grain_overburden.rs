@@ -17,37 +17,47 @@ fn sample() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/liggghts_stress")
 }
 
-/// The fixture's dumps without their three stress columns.
-fn stripped_copy(dir: &Path) {
-    for name in ["flow_769250.dump", "flow_769300.dump"] {
-        let mut text = String::new();
-        flate2::read::GzDecoder::new(
-            std::fs::File::open(sample().join(format!("{name}.gz"))).unwrap(),
-        )
+/// A fixture dump, decompressed.
+fn fixture(name: &str) -> String {
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(std::fs::File::open(sample().join(format!("{name}.gz"))).unwrap())
         .read_to_string(&mut text)
         .unwrap();
-        let mut out = String::new();
-        let mut atoms = false;
-        for line in text.lines() {
-            let f: Vec<&str> = line.split_whitespace().collect();
-            if line.starts_with("ITEM:") {
-                atoms = line.starts_with("ITEM: ATOMS");
-                if atoms {
-                    // "ITEM: ATOMS" and the nine columns before the stress.
-                    out.push_str(&f[..11].join(" "));
-                } else {
-                    out.push_str(line);
-                }
-            } else if atoms {
-                out.push_str(&f[..9].join(" "));
+    text
+}
+
+/// A dump's text without its three stress columns.
+fn strip_stress(text: &str) -> String {
+    let mut out = String::new();
+    let mut atoms = false;
+    for line in text.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if line.starts_with("ITEM:") {
+            atoms = line.starts_with("ITEM: ATOMS");
+            if atoms {
+                // "ITEM: ATOMS" and the nine columns before the stress.
+                out.push_str(&f[..11].join(" "));
             } else {
                 out.push_str(line);
             }
-            out.push('\n');
+        } else if atoms {
+            out.push_str(&f[..9].join(" "));
+        } else {
+            out.push_str(line);
         }
+        out.push('\n');
+    }
+    out
+}
+
+const DUMPS: [&str; 2] = ["flow_769250.dump", "flow_769300.dump"];
+
+/// The fixture's dumps without their three stress columns.
+fn stripped_copy(dir: &Path) {
+    for name in DUMPS {
         std::fs::File::create(dir.join(name))
             .unwrap()
-            .write_all(out.as_bytes())
+            .write_all(strip_stress(&fixture(name)).as_bytes())
             .unwrap();
     }
 }
@@ -155,4 +165,36 @@ fn one_source_of_pressure_at_a_time() {
     assert!(ok, "{stderr}");
     let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert!(report["pressure"].is_null(), "{report}");
+}
+
+#[test]
+fn a_series_whose_first_frame_has_no_stress_says_so() {
+    // The first dump without the stress columns, the second with them (a run continued with
+    // `compute stress/atom`): the concentration dataset is written, with a warning naming the
+    // frame that carries the columns and the two ways to get p, and without a `p` column.
+    let dir = tempfile::tempdir().unwrap();
+    let dumps = dir.path().join("dumps");
+    std::fs::create_dir(&dumps).unwrap();
+    std::fs::write(dumps.join(DUMPS[0]), strip_stress(&fixture(DUMPS[0]))).unwrap();
+    std::fs::write(dumps.join(DUMPS[1]), fixture(DUMPS[1])).unwrap();
+    let out = dir.path().join("mixed");
+    let (ok, stdout, stderr) = coarse_grain(&dumps.join("flow_*.dump"), &out, &["--initial"]);
+    assert!(ok, "{stderr}");
+    assert!(
+        stderr.contains("mixed")
+            && stderr.contains("flow_769300.dump")
+            && stderr.contains("c_str[1]")
+            && stderr.contains("--overburden"),
+        "{stderr}"
+    );
+    let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(
+        report["pressure"].is_null() || report["pressure"]["p"] == false,
+        "{report}"
+    );
+    let ds = Dataset::load(&out).unwrap();
+    assert!(
+        ds.rows.iter().all(|r| !r.extra.contains_key("p")),
+        "a p column was written"
+    );
 }
