@@ -47,7 +47,8 @@ pub use flux::FluxScheme;
 pub use measure::SegregationMeasure;
 pub use model::{
     ClosedFormParams, ClosedFormRole, FlowProfile, Mixture, Model, ModelError, ParamSpec,
-    library_effect, library_effect_names, literature_effect_names, measured_effect_names,
+    interp_clamped, library_effect, library_effect_names, literature_effect_names,
+    measured_effect_names,
 };
 pub use predict::{ClosedFormPrediction, ModelPrediction, predict};
 pub use solve::{

@@ -289,7 +289,7 @@ impl FlowProfile {
 }
 
 /// Piecewise-linear interpolation through `(xs, vs)` (ascending `xs`), constant beyond the ends.
-pub(crate) fn interp_clamped(xs: &[f64], vs: &[f64], x: f64) -> f64 {
+pub fn interp_clamped(xs: &[f64], vs: &[f64], x: f64) -> f64 {
     let n = xs.len();
     if x <= xs[0] {
         return vs[0];

@@ -13,7 +13,9 @@
 //! "Finite chute".
 
 use continuum::chute::{ChuteProblem, critical_length};
-use continuum::{FlowProfile, Mixture, Model, Problem, SegregationMeasure, SolverOptions};
+use continuum::{
+    FlowProfile, Mixture, Model, Problem, SegregationMeasure, SolverOptions, interp_clamped,
+};
 use std::path::{Path, PathBuf};
 
 /// Bins of the 2D problem across the layer.
@@ -153,11 +155,12 @@ impl PeriodicFit {
         let section_flow = FlowProfile::uniform(h, BINS, flow.shear_rate);
         let mut section = Problem::new(Mixture { d_small, d_large }, section_flow, vec![c; BINS]);
         section.k_d = self.k_d;
+        let (n, u): (Vec<f64>, Vec<f64>) = flow.velocity.iter().copied().unzip();
         let velocity: Vec<f64> = section
             .flow
             .y
             .iter()
-            .map(|&y| interp(&flow.velocity, y))
+            .map(|&y| interp_clamped(&n, &u, y))
             .collect();
         if let Some(v) = velocity.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
             return Err(format!(
@@ -177,20 +180,6 @@ impl PeriodicFit {
         .map(|l| l.length)
         .map_err(|e| format!("the 2D chute solver: {e}"))
     }
-}
-
-/// Linear interpolation in ascending `(x, y)` pairs, clamped at the ends.
-fn interp(pts: &[(f64, f64)], x: f64) -> f64 {
-    let (first, last) = (pts[0], pts[pts.len() - 1]);
-    if x <= first.0 {
-        return first.1;
-    }
-    if x >= last.0 {
-        return last.1;
-    }
-    let k = pts.partition_point(|p| p.0 <= x);
-    let (a, b) = (pts[k - 1], pts[k]);
-    a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0)
 }
 
 #[cfg(test)]
