@@ -130,6 +130,16 @@ fn reduced_case_conserves_mass_and_sorts_by_size() {
         small.peak_height,
         large.peak_height
     );
+    // eq. 4.10: both widths measured, R between 0 and 1 per replica and in the mean
+    for sp in &s.species {
+        assert!(
+            sp.fwhm > 0.0 && sp.fwhms.iter().all(|w| *w > 0.0),
+            "{}",
+            sp.name
+        );
+    }
+    let r = s.mixing_r.expect("both species deposited");
+    assert!(r > 0.0 && r < 1.0 && s.mixing_rs.len() == s.replicas, "{r}");
     let p = s
         .profile
         .as_ref()
@@ -184,6 +194,47 @@ fn bad_geometry_is_refused_naming_the_field() {
         e.contains("`compare.model`")
             && e.contains("no_such_fit.json")
             && e.contains("reduced.toml:"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_tray_measured_from_the_exit_is_the_same_tray() {
+    // the test's tray at 0.4 m below the hinge, start 0, written from the 0.25 m chute's exit
+    let p = Path::new("reduced.toml");
+    let hinge = parse_case(REDUCED, p).unwrap();
+    let (x_exit, z_exit) = hinge.exit();
+    let from_exit = REDUCED
+        .replace(
+            "[tray]\nlevel = 0.4",
+            &format!("[tray]\nrelative_to = \"exit\"\nlevel = {}", 0.4 + z_exit),
+        )
+        .replace("start = 0.0", &format!("start = {}", -x_exit));
+    let exit = parse_case(&from_exit, p).unwrap();
+    assert!((exit.tray_level - hinge.tray_level).abs() < 1e-12);
+    assert!((exit.tray_start - hinge.tray_start).abs() < 1e-12);
+    // a longer chute keeps the fall below its own exit
+    let long = parse_case(&set(&from_exit, "length", "2.0"), p).unwrap();
+    let (_, z_long) = long.exit();
+    assert!((long.tray_level + z_long - (0.4 + z_exit)).abs() < 1e-12);
+    // the hinge tray cannot take the 2 m chute: its rim would be above the exit
+    let e = parse_case(&set(REDUCED, "length", "2.0"), p)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`tray.level`") && e.contains("hinge"), "{e}");
+    // too shallow below the exit, and an unknown anchor, are named
+    let e = parse_case(&set(&from_exit, "level", "0.01"), p)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`tray.level`") && e.contains("below the exit"),
+        "{e}"
+    );
+    let e = parse_case(&from_exit.replace("\"exit\"", "\"floor\""), p)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`tray.relative_to`") && e.contains("\"hinge\"") && e.contains("reduced.toml:"),
         "{e}"
     );
 }

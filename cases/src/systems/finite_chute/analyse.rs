@@ -11,6 +11,12 @@
 //!   95 %; the shear rate is the count-weighted least-squares slope of u(n) over
 //!   `0.2 H <= n <= 0.8 H` (the linear part); U_avg is the mean along-slope velocity of the
 //!   spheres in those samples;
+//! - the full width at half maximum of a species' distribution (eq. 4.10's `W_i`): the
+//!   distance between the half-height crossings on either side of the peak bin, linearly
+//!   interpolated between bin centres, the tray's outside counted as 0 (a distribution that
+//!   is still above half height at the tray's edge is cut there); the degree of mixing
+//!   `R = W_large / (W_small + W_large)` of eq. 4.10 (0.5: mixed, <= 0.25: segregated), per
+//!   replica and its mean;
 //! - `X_c = (X_c,big - X_c,small) / (0.5 L_plug)` against `(t - t_entry) / (t_exit - t_entry)`
 //!   with t_entry, t_exit the first and last sample with a sphere on the chute.
 
@@ -74,6 +80,12 @@ pub struct SpeciesDeposit {
     pub peak_height: f64,
     /// Standard deviation of the peak height over replicas [%] (0 with one replica).
     pub peak_height_std: f64,
+    /// Full width at half maximum of each replica's distribution [m].
+    #[serde(default)]
+    pub fwhms: Vec<f64>,
+    /// Their mean [m].
+    #[serde(default)]
+    pub fwhm: f64,
     /// Spheres counted in bins (all replicas).
     pub in_bins: u64,
     /// Spheres settled outside the tray (all replicas).
@@ -127,6 +139,15 @@ pub struct Summary {
     pub mass_balance_ok: bool,
     /// The mid-chute profile (`None` when no developed layer crossed the slice).
     pub profile: Option<Profile>,
+    /// Degree of mixing `R = W_large / (W_small + W_large)` (eq. 4.10) of each replica.
+    #[serde(default)]
+    pub mixing_rs: Vec<f64>,
+    /// Its mean over replicas (`None` without a deposit of both species).
+    #[serde(default)]
+    pub mixing_r: Option<f64>,
+    /// Its standard deviation over replicas (0 with one replica).
+    #[serde(default)]
+    pub mixing_r_std: f64,
     /// Largest |X_c| (Fig. 41) over the run, mean over replicas.
     pub xc_max: Option<f64>,
     /// K-S comparisons.
@@ -149,6 +170,47 @@ pub struct Summary {
     pub end_times: Vec<f64>,
     /// Engine steps of all realisations.
     pub steps: u64,
+}
+
+/// The degree of mixing R of eq. 4.10 at or below which the source calls the deposit segregated.
+pub const SEGREGATED_R: f64 = 0.25;
+
+/// Full width at half maximum of a binned distribution, in bins (multiply by the bin width):
+/// the half-height crossings on either side of the (first) highest bin, linearly interpolated
+/// between bin centres, the outside of the tray counted as 0. `None` for an empty
+/// distribution.
+pub fn fwhm_bins(f: &[f64]) -> Option<f64> {
+    let (peak, &top) = f
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(&a.0)))?;
+    if top.is_nan() || top <= 0.0 {
+        return None;
+    }
+    let half = 0.5 * top;
+    let at = |k: isize| -> f64 {
+        if k < 0 || k as usize >= f.len() {
+            0.0
+        } else {
+            f[k as usize]
+        }
+    };
+    // walking out from the peak, the first bin below half height and its inner neighbour
+    let crossing = |dir: isize| -> f64 {
+        let mut k = peak as isize;
+        while at(k + dir) >= half {
+            k += dir;
+        }
+        let (inner, outer) = (at(k), at(k + dir));
+        k as f64 + dir as f64 * (inner - half) / (inner - outer)
+    };
+    Some(crossing(1) - crossing(-1))
+}
+
+/// Eq. 4.10: `R = W_large / (W_small + W_large)`.
+pub fn mixing_r(w_small: f64, w_large: f64) -> Option<f64> {
+    let sum = w_small + w_large;
+    (sum > 0.0 && sum.is_finite()).then(|| w_large / sum)
 }
 
 fn write(path: &Path, text: &str) -> Result<(), AnalysisError> {
@@ -473,6 +535,7 @@ pub fn analyse(
 ) -> Result<Summary, AnalysisError> {
     let ns = case.species.len();
     let centres = bin_centres(case);
+    let wb = case.tray_width / case.bins as f64;
     let mut species = Vec::new();
     let mut balance = true;
     for s in 0..ns {
@@ -488,6 +551,11 @@ pub fn analyse(
             .map(|f| f.iter().copied().fold(0.0, f64::max))
             .collect();
         let (peak_height, peak_height_std) = mean_std(&peak_heights);
+        let fwhms: Vec<f64> = per
+            .iter()
+            .map(|f| fwhm_bins(f).map_or(f64::NAN, |w| w * wb))
+            .collect();
+        let fwhm = fwhm_bins(&fraction).map_or(f64::NAN, |w| w * wb);
         let peak_bin = (0..case.bins)
             .max_by(|&a, &b| fraction[a].total_cmp(&fraction[b]).then(b.cmp(&a)))
             .map_or(1, |b| b + 1);
@@ -512,6 +580,8 @@ pub fn analyse(
             peak_heights,
             peak_height,
             peak_height_std,
+            fwhms,
+            fwhm,
             in_bins,
             off_tray,
             left,
@@ -563,6 +633,10 @@ pub fn analyse(
     };
     let ks = ks_tests(case, recs, measured.as_deref());
     let (big, small) = case.large_small();
+    let mixing_rs: Vec<f64> = (0..recs.len())
+        .filter_map(|k| mixing_r(species[small].fwhms[k], species[big].fwhms[k]))
+        .collect();
+    let (mixing_r_mean, mixing_r_std) = mean_std(&mixing_rs);
     let v = |s: usize| case.species[s].count as f64 * case.species[s].diameter.powi(3);
     let c = v(small) / (0..ns).map(v).sum::<f64>();
     let dbar = case.species[small].diameter / case.species[big].diameter;
@@ -612,6 +686,13 @@ pub fn analyse(
         small,
         mass_balance_ok: balance,
         profile,
+        mixing_r: (!mixing_rs.is_empty()).then_some(mixing_r_mean),
+        mixing_r_std: if mixing_rs.is_empty() {
+            0.0
+        } else {
+            mixing_r_std
+        },
+        mixing_rs,
         xc_max: (!xc_max.is_empty()).then(|| mean_std(&xc_max).0),
         ks,
         l_crit_eq49: theory.map(|t| t.1),
@@ -664,6 +745,25 @@ pub fn summary_text(s: &Summary) -> String {
             p.layer_height, p.shear_rate, p.u_avg, p.samples
         );
     }
+    for sp in &s.species {
+        let _ = writeln!(
+            t,
+            "  {:>6}: FWHM {:.4} m (mean distribution)",
+            sp.name, sp.fwhm
+        );
+    }
+    if let Some(r) = s.mixing_r {
+        let _ = writeln!(
+            t,
+            "  degree of mixing R = W_large / (W_small + W_large) (eq. 4.10): {r:.3} +- {:.3} ({}; 0.5 mixed, <= {SEGREGATED_R} segregated)",
+            s.mixing_r_std,
+            if r <= SEGREGATED_R {
+                "segregated"
+            } else {
+                "not segregated"
+            }
+        );
+    }
     if let Some(x) = s.xc_max {
         let _ = writeln!(t, "  largest |X_c| on the chute: {x:.3}");
     }
@@ -691,4 +791,31 @@ pub fn summary_text(s: &Summary) -> String {
         let _ = writeln!(t, "  K-S {}: k = {:.3}, p = {:.3}", k.what, k.k, k.p);
     }
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fwhm_interpolates_the_half_height_crossings() {
+        // peak 40 at bin 2; half 20: left between bins 0 (10) and 1 (30) at 0.5, right
+        // between bins 3 (25) and 4 (5) at 3.25
+        let w = fwhm_bins(&[10.0, 30.0, 40.0, 25.0, 5.0]).unwrap();
+        assert!((w - 2.75).abs() < 1e-12, "{w}");
+        // a single full bin: the tray's outside counts as 0, so one bin wide
+        assert!((fwhm_bins(&[0.0, 100.0, 0.0]).unwrap() - 1.0).abs() < 1e-12);
+        assert!((fwhm_bins(&[100.0]).unwrap() - 1.0).abs() < 1e-12);
+        // flat at the edge: cut at the tray's edge, half a bin beyond the last centre
+        assert!((fwhm_bins(&[50.0, 50.0]).unwrap() - 2.0).abs() < 1e-12);
+        assert_eq!(fwhm_bins(&[0.0, 0.0]), None);
+        assert_eq!(fwhm_bins(&[]), None);
+    }
+
+    #[test]
+    fn degree_of_mixing_is_the_large_share_of_the_widths() {
+        assert_eq!(mixing_r(1.0, 1.0), Some(0.5));
+        assert_eq!(mixing_r(3.0, 1.0), Some(0.25));
+        assert_eq!(mixing_r(0.0, 0.0), None);
+    }
 }

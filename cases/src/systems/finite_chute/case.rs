@@ -89,6 +89,7 @@ struct RawTray {
     bins: Spanned<i64>,
     bin_height: Spanned<f64>,
     start: Option<Spanned<f64>>,
+    relative_to: Option<Spanned<String>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -169,15 +170,17 @@ pub struct FiniteChuteCase {
     pub side_walls: bool,
     /// Material of the walls.
     pub wall_material: usize,
-    /// Tray level below the hinge [m].
+    /// Tray level below the hinge [m] (resolved from `tray.relative_to`).
     pub tray_level: f64,
+    /// What `tray.level` and `tray.start` were measured from in the case file.
+    pub tray_anchor: TrayAnchor,
     /// Tray width along x [m].
     pub tray_width: f64,
     /// Number of bins.
     pub bins: usize,
     /// Bin (divider) height [m].
     pub bin_height: f64,
-    /// x of the tray's chute-side end [m].
+    /// x of the tray's chute-side end [m] (from the hinge, resolved from `tray.relative_to`).
     pub tray_start: f64,
     /// Time limit [s].
     pub time_limit: f64,
@@ -200,6 +203,23 @@ pub struct FiniteChuteCase {
     /// A model fitted to a periodic chute of the same mixture (`compare.model`, a
     /// `fit.json`): the 2D steady solver's L_crit beside eq. 4.9's.
     pub periodic_fit: Option<super::periodic_fit::PeriodicFit>,
+}
+
+/// The point the case file's `tray.level` and `tray.start` are measured from.
+///
+/// `Hinge` (the default) is the source's: its tray levels 1-3 are depths below the chute
+/// hinge (Fig. 27). `Exit` measures the level below the chute's lower end and the start along
+/// x from it, so that a length sweep keeps the falling height and the tray's place under the
+/// stream unchanged, as the source's sweep of Fig. 40 says it does ("falling height ...
+/// unchanged"), which a tray fixed below the hinge cannot: a 7 m chute at 45 degrees ends
+/// 4.95 m below the hinge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrayAnchor {
+    /// Level below the hinge, start from the hinge.
+    Hinge,
+    /// Level below the chute exit, start from the exit's x.
+    Exit,
 }
 
 impl FiniteChuteCase {
@@ -417,13 +437,37 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
         " s",
     )?;
     let t = &raw.tray;
-    let tray_level = f.positive(&t.level, "tray.level", " m")?;
+    let tray_anchor = match &t.relative_to {
+        None => TrayAnchor::Hinge,
+        Some(a) => match a.get_ref().as_str() {
+            "hinge" => TrayAnchor::Hinge,
+            "exit" => TrayAnchor::Exit,
+            other => {
+                return Err(f.err(
+                    Some(a.span()),
+                    "tray.relative_to",
+                    format!("\"{other}\""),
+                    "\"hinge\" (level below the hinge, start from it) or \"exit\" (from the chute's lower end)",
+                ));
+            }
+        },
+    };
+    let (x_exit, z_exit) = (
+        length * angle_deg.to_radians().cos(),
+        -length * angle_deg.to_radians().sin(),
+    );
+    let (x_anchor, depth_anchor) = match tray_anchor {
+        TrayAnchor::Hinge => (0.0, 0.0),
+        TrayAnchor::Exit => (x_exit, -z_exit),
+    };
+    let tray_level = depth_anchor + f.positive(&t.level, "tray.level", " m")?;
     let tray_width = f.positive(&t.width, "tray.width", " m")?;
     let bins = f.int(&t.bins, "tray.bins", 1, 10_000)? as usize;
     let bin_height = f.positive(&t.bin_height, "tray.bin_height", " m")?;
-    let tray_start = f.opt(&t.start, 0.0, |v| {
-        f.range(v, "tray.start", End::Open(-100.0), End::Open(100.0), " m")
-    })?;
+    let tray_start = x_anchor
+        + f.opt(&t.start, 0.0, |v| {
+            f.range(v, "tray.start", End::Open(-100.0), End::Open(100.0), " m")
+        })?;
     let r = &raw.run;
     let time_limit = f.positive(&r.time_limit, "run.time_limit", " s")?;
     let time_step = match &r.time_step {
@@ -502,6 +546,7 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
         side_walls: c.side_walls.unwrap_or(false),
         wall_material,
         tray_level,
+        tray_anchor,
         tray_width,
         bins,
         bin_height,
@@ -550,7 +595,6 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
             &format!("before run.time_limit = {time_limit} s"),
         ));
     }
-    let (x_exit, z_exit) = case.exit();
     let mouth = hopper_offset + hopper_width;
     if x_exit < mouth {
         return Err(f.err(
@@ -566,14 +610,26 @@ pub fn parse_case(text: &str, path: &Path) -> Result<FiniteChuteCase, CaseError>
     }
     let rim = -tray_level + bin_height;
     if rim > z_exit - d_max {
+        let (written, least, what) = match tray_anchor {
+            TrayAnchor::Hinge => (
+                tray_level,
+                -z_exit + bin_height + d_max,
+                "below the hinge: exit depth + bin_height + one largest diameter; \
+                 `tray.relative_to = \"exit\"` measures it from the exit",
+            ),
+            TrayAnchor::Exit => (
+                tray_level + z_exit,
+                bin_height + d_max,
+                "below the exit (tray.relative_to = \"exit\"): bin_height + one largest diameter",
+            ),
+        };
         return Err(f.err(
             Some(t.level.span()),
             "tray.level",
-            tray_level,
+            written,
             &format!(
-                "a tray whose rim lies below the chute exit (z = {z_exit:.4} m): level > {:.4} m \
-                 (exit depth + bin_height + one largest diameter)",
-                -z_exit + bin_height + d_max
+                "a tray whose rim lies below the chute exit (z = {z_exit:.4} m): level > {least:.4} m \
+                 ({what})"
             ),
         ));
     }

@@ -6,8 +6,13 @@
 //! which `P(L) - P(L_max)` has fallen to 10 % of the drop, linearly interpolated between the
 //! two lengths that bracket it. The rule is applied to each replica's peak heights (replica
 //! k of every length) and to their mean; the uncertainty is the replicas' standard deviation.
+//!
+//! Second rule, the source's Fig. 40(b): the degree of mixing R of eq. 4.10 (the large
+//! species' FWHM over the sum of both FWHMs) against L; L_crit(R) is the first length at which
+//! R has fallen to the source's segregated value 0.25, linearly interpolated, per replica and
+//! for the mean, with the replicas' standard deviation.
 
-use super::analyse::{SOURCE_L_CRIT_DEM, SOURCE_L_CRIT_THEORY, Summary};
+use super::analyse::{SEGREGATED_R, SOURCE_L_CRIT_DEM, SOURCE_L_CRIT_THEORY, Summary};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -38,6 +43,45 @@ pub struct SweepResult {
     /// (b): the 2D steady solver with the periodic-chute fit, per length [m].
     #[serde(default)]
     pub l_crit_2d: Vec<Option<f64>>,
+    /// Degree of mixing R (eq. 4.10), replica mean per length (`None`: no deposit of both).
+    #[serde(default)]
+    pub mixing_r: Vec<Option<f64>>,
+    /// Its replica standard deviation per length.
+    #[serde(default)]
+    pub mixing_r_std: Vec<f64>,
+    /// L_crit of the mean R curve: the first length with `R <= 0.25` [m].
+    #[serde(default)]
+    pub l_crit_r: Option<f64>,
+    /// The same for each replica [m].
+    #[serde(default)]
+    pub l_crit_r_replicas: Vec<Option<f64>>,
+    /// Standard deviation of the replicas' L_crit(R) [m] (`None` with fewer than two).
+    #[serde(default)]
+    pub l_crit_r_std: Option<f64>,
+}
+
+/// The first length at which `r(L)` has fallen to `threshold`, linearly interpolated between
+/// the two lengths that bracket it (lengths ascending); `None` if it never does, or if it is
+/// already there at the shortest length (no crossing inside the sweep).
+pub fn first_crossing_below(lengths: &[f64], r: &[f64], threshold: f64) -> Option<f64> {
+    if lengths.len() != r.len()
+        || r.first()
+            .is_none_or(|r0| r0.partial_cmp(&threshold) != Some(std::cmp::Ordering::Greater))
+    {
+        return None;
+    }
+    (1..r.len()).find(|&k| r[k] <= threshold).map(|k| {
+        let (a, b) = (r[k - 1], r[k]);
+        lengths[k - 1] + (a - threshold) / (a - b) * (lengths[k] - lengths[k - 1])
+    })
+}
+
+fn std_of_found(values: &[Option<f64>]) -> Option<f64> {
+    let got: Vec<f64> = values.iter().flatten().copied().collect();
+    (got.len() >= 2).then(|| {
+        let m = got.iter().sum::<f64>() / got.len() as f64;
+        (got.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (got.len() - 1) as f64).sqrt()
+    })
 }
 
 /// L_crit of one peak-height curve `P(L)` (lengths ascending); see the module doc.
@@ -97,12 +141,26 @@ pub fn analyse_lengths(points: &[(f64, &Summary)]) -> Option<SweepResult> {
             l_crit_rule(&lengths, &p)
         })
         .collect();
-    let got: Vec<f64> = l_crit_replicas.iter().flatten().copied().collect();
-    let l_crit_std = (got.len() >= 2).then(|| {
-        let m = got.iter().sum::<f64>() / got.len() as f64;
-        (got.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (got.len() - 1) as f64).sqrt()
-    });
+    let l_crit_std = std_of_found(&l_crit_replicas);
+    let mixing_r: Vec<Option<f64>> = pts.iter().map(|p| p.1.mixing_r).collect();
+    let r_reps = pts.iter().map(|p| p.1.mixing_rs.len()).min().unwrap_or(0);
+    let l_crit_r_replicas: Vec<Option<f64>> = (0..r_reps)
+        .map(|k| {
+            let r: Vec<f64> = pts.iter().map(|p| p.1.mixing_rs[k]).collect();
+            first_crossing_below(&lengths, &r, SEGREGATED_R)
+        })
+        .collect();
+    let l_crit_r = mixing_r
+        .iter()
+        .copied()
+        .collect::<Option<Vec<f64>>>()
+        .and_then(|r| first_crossing_below(&lengths, &r, SEGREGATED_R));
     Some(SweepResult {
+        l_crit_r,
+        l_crit_r_std: std_of_found(&l_crit_r_replicas),
+        l_crit_r_replicas,
+        mixing_r_std: pts.iter().map(|p| p.1.mixing_r_std).collect(),
+        mixing_r,
         l_crit: l_crit_rule(&lengths, &mean),
         lengths,
         rule_species: names[rule].clone(),
@@ -123,7 +181,7 @@ pub fn sweep_text(r: &SweepResult) -> String {
         let _ = write!(t, " {s:>16}");
     }
     let with_2d = r.l_crit_2d.iter().any(Option::is_some);
-    t.push_str("   eq.4.9 L_crit [m]");
+    t.push_str("   R (eq. 4.10)   eq.4.9 L_crit [m]");
     t.push_str(if with_2d {
         "   2D solver L_crit [m]\n"
     } else {
@@ -139,7 +197,14 @@ pub fn sweep_text(r: &SweepResult) -> String {
             );
         }
         let cell = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.3}"));
-        let _ = write!(t, "   {:>17}", cell(r.l_crit_eq49[k]));
+        let rk = match r.mixing_r.get(k).copied().flatten() {
+            Some(v) => format!(
+                "{v:.3} +- {:.3}",
+                r.mixing_r_std.get(k).copied().unwrap_or(0.0)
+            ),
+            None => "-".to_string(),
+        };
+        let _ = write!(t, "   {rk:>12}   {:>17}", cell(r.l_crit_eq49[k]));
         if with_2d {
             let _ = write!(t, "   {:>21}", cell(r.l_crit_2d.get(k).copied().flatten()));
         }
@@ -166,6 +231,24 @@ pub fn sweep_text(r: &SweepResult) -> String {
             t.push_str("  DEM L_crit: not resolved (no drop of the peak height, or no plateau)\n")
         }
     }
+    match r.l_crit_r {
+        Some(l) => {
+            let _ = write!(
+                t,
+                "  DEM L_crit (degree of mixing R falls to {SEGREGATED_R}, Fig. 40b): {l:.3} m"
+            );
+            if let Some(s) = r.l_crit_r_std {
+                let _ = write!(t, " +- {s:.3} m (replicas)");
+            }
+            t.push('\n');
+        }
+        None => {
+            let _ = writeln!(
+                t,
+                "  DEM L_crit (R <= {SEGREGATED_R}): not reached inside the sweep"
+            );
+        }
+    }
     t
 }
 
@@ -185,5 +268,16 @@ mod tests {
         assert_eq!(l_crit_rule(&l, &[10.0; 7]), None);
         // too few lengths
         assert_eq!(l_crit_rule(&l[..2], &p[..2]), None);
+    }
+
+    #[test]
+    fn r_rule_finds_the_first_crossing() {
+        let l = [0.5, 1.0, 2.0, 4.0];
+        // 0.45 -> 0.35 -> 0.20: 0.25 is crossed 2/3 of the way from 1 to 2 m
+        let x = first_crossing_below(&l, &[0.45, 0.35, 0.20, 0.30], 0.25).unwrap();
+        assert!((x - (1.0 + 2.0 / 3.0)).abs() < 1e-12, "{x}");
+        // never reached, or already there at the shortest length: no crossing inside
+        assert_eq!(first_crossing_below(&l, &[0.5, 0.45, 0.4, 0.3], 0.25), None);
+        assert_eq!(first_crossing_below(&l, &[0.2, 0.1, 0.1, 0.1], 0.25), None);
     }
 }
