@@ -18,6 +18,13 @@
 //! direction of `F` whose eigenvalue is below [`MIN_EIGENVALUE_RATIO`] of the largest
 //! (near-singular: not determined at all). The reason names the parameter of its largest
 //! pairwise correlation `r_ij = (F^+)_ij / sqrt((F^+)_ii (F^+)_jj)` and its term.
+//!
+//! Structural, not practical: a degeneracy the data's design shows is tested again on the
+//! same model with the times refined (five times before the first measured one, halving
+//! towards the start, and the midpoint of every later interval). A duplicated term stays
+//! degenerate on any sampling; a segregation so fast that every measured profile is
+//! already near its steady state makes the strengths trade along the unresolved time
+//! scale, and that lifts once the approach is sampled. Only the first is refused.
 
 use super::Candidate;
 use crate::data::{Dataset, Profiles};
@@ -50,14 +57,78 @@ fn owners(model: &continuum::Model) -> Vec<String> {
     out
 }
 
-/// The largest correlation of each new parameter with another one, and why the candidate is
-/// refused (`None`: identified). `n_old` is the number of parameters before the candidate.
+/// Profiles the data would need to resolve the approach to the steady state: the data's own
+/// times plus `t0 + (t1 - t0) / 2^m` (m = 1..=5) before the first measured time and the
+/// midpoint of every later interval, each new time carrying the values, errors and flow of
+/// the measured time after it. Used only for the sensitivities of a design, never as data.
+fn refined_design(profiles: &Profiles) -> Profiles {
+    let t = &profiles.times;
+    let mut times: Vec<(f64, usize)> = vec![(t[0], 0)];
+    for i in 1..t.len() {
+        if i == 1 {
+            for m in (1..=5).rev() {
+                times.push((t[0] + (t[1] - t[0]) / f64::from(1u32 << m), 1));
+            }
+        } else {
+            times.push((0.5 * (t[i - 1] + t[i]), i));
+        }
+        times.push((t[i], i));
+    }
+    let src: Vec<usize> = times.iter().map(|p| p.1).collect();
+    let grid = |g: &[Vec<f64>]| src.iter().map(|&i| g[i].clone()).collect::<Vec<_>>();
+    Profiles {
+        times: times.iter().map(|p| p.0).collect(),
+        y: profiles.y.clone(),
+        c: grid(&profiles.c),
+        c_err: grid(&profiles.c_err),
+        gamma_dot: profiles.gamma_dot.clone(),
+        temperature: profiles.temperature.clone(),
+        vx: profiles.vx.clone(),
+        row: src.iter().map(|&i| profiles.row[i].clone()).collect(),
+        gamma_dot_t: grid(&profiles.gamma_dot_t),
+        temperature_t: profiles.temperature_t.as_deref().map(grid),
+        boundary: profiles.boundary.clone(),
+        extra: profiles
+            .extra
+            .iter()
+            .map(|(k, v)| (k.clone(), grid(v)))
+            .collect(),
+    }
+}
+
+/// Why the candidate is refused (`None`: identified). `n_old` is the number of parameters
+/// before the candidate.
+///
+/// A degeneracy found on the data's design is tested again on [`refined_design`]: where the
+/// new parameter is identified there, the data's times only fail to resolve the approach to
+/// the steady state (a practical non-identifiability: the segregation is so fast that every
+/// measured profile is already near steady, and its strength then trades against the
+/// others along the time scale), not a duplicated term (a structural one, which no sampling
+/// lifts); the candidate is then not refused, and its wide intervals say the rest.
 pub(super) fn check(
     dataset: &Dataset,
     profiles: &Profiles,
     c: &Candidate,
     n_old: usize,
     opts: &FitOptions,
+) -> Result<Option<String>, String> {
+    let Some(why) = check_design(dataset, profiles, c, n_old, opts, true)? else {
+        return Ok(None);
+    };
+    let refined = refined_design(profiles);
+    Ok(check_design(dataset, &refined, c, n_old, opts, false)?.map(|_| why))
+}
+
+/// The test of the module doc on one design of times. `with_interval`: also require the
+/// candidate's fitted interval to be loose (the data's own design; a refined design has no
+/// fit of its own).
+fn check_design(
+    dataset: &Dataset,
+    profiles: &Profiles,
+    c: &Candidate,
+    n_old: usize,
+    opts: &FitOptions,
+    with_interval: bool,
 ) -> Result<Option<String>, String> {
     let forward = ContinuumForward::with_measurement(
         c.model.clone(),
@@ -183,18 +254,20 @@ pub(super) fn check(
         }
     };
     Ok(match worst {
-        Some((big_r, i, j, r)) if big_r > MAX_CORRELATION && loose(i) => Some(format!(
-            "not identified: its parameter `{}` is determined by the model's other parameters \
+        Some((big_r, i, j, r)) if big_r > MAX_CORRELATION && (!with_interval || loose(i)) => {
+            Some(format!(
+                "not identified: its parameter `{}` is determined by the model's other parameters \
              (multiple correlation {big_r:.5} > {MAX_CORRELATION}; most with {}, r = {r:.4}) \
              and not by the data on its own scale ({}): it duplicates `{}`",
-            names[i],
-            term(j),
-            match c.fit.params[i].ci95 {
-                None => "no interval: at a bound".to_string(),
-                Some([lo, hi]) => format!("{:.4} [{lo:.4}, {hi:.4}]", c.fit.params[i].value),
-            },
-            owner.get(j).map(String::as_str).unwrap_or("?"),
-        )),
+                names[i],
+                term(j),
+                match c.fit.params[i].ci95 {
+                    None => "no interval: at a bound".to_string(),
+                    Some([lo, hi]) => format!("{:.4} [{lo:.4}, {hi:.4}]", c.fit.params[i].value),
+                },
+                owner.get(j).map(String::as_str).unwrap_or("?"),
+            ))
+        }
         _ => None,
     })
 }

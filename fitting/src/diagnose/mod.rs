@@ -161,9 +161,7 @@ pub struct DiagnoseOptions {
     /// `chi^2_red` at or below which a model can be adequate (default 1.5).
     pub adequate_chi2_red: f64,
     /// Refuse a candidate whose parameters are not identified against the model's terms
-    /// ([`identify`]). Default `false` in the library (with it on, the seeded replica test
-    /// `tests/fitting_replicas.rs` selects differently, not yet understood); `segflow
-    /// diagnose` turns it on.
+    /// ([`identify`]: structurally, on any sampling of the times). Default `true`.
     pub refuse_unidentified: bool,
 }
 
@@ -176,7 +174,7 @@ impl Default for DiagnoseOptions {
             accept_p: 1e-3,
             indistinguishable_aic: 2.0,
             adequate_chi2_red: 1.5,
-            refuse_unidentified: false,
+            refuse_unidentified: true,
         }
     }
 }
