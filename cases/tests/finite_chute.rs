@@ -151,6 +151,14 @@ fn reduced_case_conserves_mass_and_sorts_by_size() {
     assert!(l2d.is_finite() && l2d > 0.0, "{l2d}");
     assert_eq!(s.l_crit_2d_note.as_deref(), Some("asymmetric"));
     assert!(o.dir.join("profile.csv").exists() && o.dir.join("xc.csv").exists());
+    // Fig. 39's rescaled view: offset 0 is the large species' peak bin
+    let rescaled = std::fs::read_to_string(o.dir.join("mass_fractions_rescaled.csv")).unwrap();
+    let zero = rescaled
+        .lines()
+        .find(|l| l.starts_with("0,"))
+        .expect("an offset-0 row");
+    let large_at_zero: f64 = zero.split(',').nth(2).unwrap().parse().unwrap();
+    assert!((large_at_zero - large.fraction[large.peak_bin - 1]).abs() < 1e-5);
     assert!(!s.ks.is_empty());
 }
 

@@ -603,6 +603,26 @@ pub fn analyse(
         csv.push('\n');
     }
     write(&dir.join("mass_fractions.csv"), &csv)?;
+    // Fig. 39's view: every distribution against the bin offset from the largest species'
+    // peak (negative: towards the wall side, bin 1), so lengths compare on one scale.
+    let (big, small) = case.large_small();
+    let anchor = species[big].peak_bin as i64;
+    let mut rescaled = format!(
+        "# mass fraction per bin [%] against the bin offset from the {} peak (bin {anchor}; negative: wall side)\noffset",
+        species[big].name
+    );
+    for sp in &species {
+        let _ = write!(rescaled, ",{}_percent", sp.name);
+    }
+    rescaled.push('\n');
+    for b in 0..case.bins {
+        let _ = write!(rescaled, "{}", b as i64 + 1 - anchor);
+        for sp in &species {
+            let _ = write!(rescaled, ",{:.6}", sp.fraction[b]);
+        }
+        rescaled.push('\n');
+    }
+    write(&dir.join("mass_fractions_rescaled.csv"), &rescaled)?;
     let prof = profile(recs);
     if let Some((rows, _)) = &prof {
         let mut t = String::from(
@@ -632,7 +652,6 @@ pub fn analyse(
         None => None,
     };
     let ks = ks_tests(case, recs, measured.as_deref());
-    let (big, small) = case.large_small();
     let mixing_rs: Vec<f64> = (0..recs.len())
         .filter_map(|k| mixing_r(species[small].fwhms[k], species[big].fwhms[k]))
         .collect();
