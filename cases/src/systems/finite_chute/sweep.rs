@@ -4,7 +4,9 @@
 //! distribution widens with L (Fig. 39), take the peak height P(L) at each length; the plateau
 //! is P at the longest length, the drop `P(L_min) - P(L_max)`; L_crit is the first length at
 //! which `P(L) - P(L_max)` has fallen to 10 % of the drop, linearly interpolated between the
-//! two lengths that bracket it. The rule is applied to each replica's peak heights (replica
+//! two lengths that bracket it. The plateau must be there: where the last interval still
+//! falls by more than 10 % of the drop, the curve has not levelled inside the sweep and no
+//! L_crit is read (the longest length would otherwise always pass for the plateau). The rule is applied to each replica's peak heights (replica
 //! k of every length) and to their mean; the uncertainty is the replicas' standard deviation.
 //!
 //! Second rule, the source's Fig. 40(b): the degree of mixing R of eq. 4.10 (the large
@@ -96,6 +98,9 @@ pub fn l_crit_rule(lengths: &[f64], p: &[f64]) -> Option<f64> {
         return None;
     }
     let target = PLATEAU_FRACTION * drop;
+    if p[n - 2] - plateau > target {
+        return None;
+    }
     for k in 1..n {
         let e = p[k] - plateau;
         if e <= target {
@@ -228,7 +233,7 @@ pub fn sweep_text(r: &SweepResult) -> String {
             );
         }
         None => {
-            t.push_str("  DEM L_crit: not resolved (no drop of the peak height, or no plateau)\n")
+            t.push_str("  DEM L_crit: not resolved (no drop of the peak height, or still falling at the longest length: no plateau)\n")
         }
     }
     match r.l_crit_r {
@@ -268,6 +273,10 @@ mod tests {
         assert_eq!(l_crit_rule(&l, &[10.0; 7]), None);
         // too few lengths
         assert_eq!(l_crit_rule(&l[..2], &p[..2]), None);
+        // still falling at the longest length (5.2 of a 16.2 drop in the last interval):
+        // no plateau inside the sweep, so no L_crit
+        let still = [41.7, 39.6, 33.0, 30.7, 25.5];
+        assert_eq!(l_crit_rule(&l[..5], &still), None);
     }
 
     #[test]
