@@ -12,7 +12,10 @@
 //!    while the reported minimum and its statistics are those of the full model.
 //! 3. Uncertainty at the best minimum: the Jacobian `J` of the weighted residuals,
 //!    `Cov(u) = s (J^T J)^{-1}` with `s = max(1, chi^2_red)` (see [`RawFit::cov_scale`]); a
-//!    parameter on a bound is held fixed and gets no variance.
+//!    parameter on a bound is held fixed and gets no variance. Where the values form
+//!    profiles ([`EngineOptions::grid_bins`]) also the sandwich covariance of
+//!    [`crate::robust`], which holds for residuals correlated in time and depth, and the
+//!    reported covariance is the one of [`Covariance::Robust`].
 
 use crate::lm::BoundedLevenbergMarquardt;
 use crate::problem::{Forward, ModelOutput, Residuals};
@@ -90,6 +93,10 @@ pub struct EngineOptions {
     pub refine_chi2_tol: f64,
     /// Which stages run (default all).
     pub stages: Stages,
+    /// The fitted values form profiles of this many bins (flattened `[time][bin]`): the fit
+    /// then also gets the correlation-robust covariance of [`crate::robust`], and reports the
+    /// covariance of [`Covariance`] (default `None`: values without a grid, model-based only).
+    pub grid_bins: Option<usize>,
 }
 
 impl Default for EngineOptions {
@@ -102,8 +109,21 @@ impl Default for EngineOptions {
             agree_rtol: 1e-6,
             refine_chi2_tol: 1e-3,
             stages: Stages::All,
+            grid_bins: None,
         }
     }
+}
+
+/// Which covariance a fit reports as its standard errors and intervals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Covariance {
+    /// `s (J^T J)^{-1}`, `s = max(1, chi^2_red)`: independent errors of the stated size.
+    #[default]
+    Model,
+    /// The sandwich of [`crate::robust`], with each parameter's variance at least the
+    /// model-based one ([`crate::robust::at_least`]).
+    Robust,
 }
 
 /// Where a parameter ended relative to its box.
@@ -133,8 +153,18 @@ pub struct RawFit {
     pub at_bound: Vec<Option<Bound>>,
     /// Which parameters the data do not determine (a null direction of `J^T J`).
     pub undetermined: Vec<bool>,
-    /// Covariance in optimiser coordinates (zero rows/columns for parameters on a bound).
+    /// The reported covariance in optimiser coordinates (zero rows/columns for parameters on
+    /// a bound): [`RawFit::cov_model_u`] without a grid, else the combination of
+    /// [`Covariance::Robust`].
     pub cov_u: Vec<Vec<f64>>,
+    /// The model-based covariance `s (J^T J)^{-1}` (independent errors).
+    pub cov_model_u: Vec<Vec<f64>>,
+    /// The sandwich covariance of [`crate::robust`] (with a grid and free parameters).
+    pub cov_robust_u: Option<Vec<Vec<f64>>>,
+    /// Its bandwidths.
+    pub bandwidths: Option<crate::robust::Bandwidths>,
+    /// Which covariance [`RawFit::cov_u`] is.
+    pub covariance: Covariance,
     /// The factor `s = max(1, chi^2_red)` applied to `(J^T J)^{-1}`: with trusted `c_err` and an
     /// adequate model `s = 1`; when the model misfits, the intervals widen with it instead of
     /// pretending a precision the misfit denies.
@@ -495,6 +525,8 @@ pub fn fit<F: Forward>(
     let mut cov_u = vec![vec![0.0; p]; p];
     let mut undetermined = vec![false; p];
     let mut predicted_decrease = 0.0;
+    let mut cov_robust_u = None;
+    let mut bandwidths = None;
     if !free.is_empty() {
         let jac = res
             .jacobian_from(&u, &residuals)
@@ -522,7 +554,28 @@ pub fn fit<F: Forward>(
                 cov_u[i][j] = cov_scale * inv[a_][b_];
             }
         }
+        if let Some((rob, bw)) = opts
+            .grid_bins
+            .and_then(|nb| crate::robust::sandwich(&jac, &residuals, nb, &free, &inv, p))
+        {
+            let mut full = vec![vec![0.0; p]; p];
+            for (a_, &i) in free.iter().enumerate() {
+                for (b_, &j) in free.iter().enumerate() {
+                    full[i][j] = rob[a_][b_];
+                }
+            }
+            cov_robust_u = Some(full);
+            bandwidths = Some(bw);
+        }
     }
+    let cov_model_u = cov_u.clone();
+    let covariance = match &cov_robust_u {
+        Some(rob) => {
+            cov_u = crate::robust::at_least(rob, &cov_model_u);
+            Covariance::Robust
+        }
+        None => Covariance::Model,
+    };
     let load = |r: &Residuals<'_, F>| r.evaluations.load(std::sync::atomic::Ordering::Relaxed);
     let evaluations = load(&res);
     let coarse_evaluations = res_coarse.as_ref().map(load).unwrap_or(0);
@@ -535,6 +588,10 @@ pub fn fit<F: Forward>(
         at_bound,
         undetermined,
         cov_u,
+        cov_model_u,
+        cov_robust_u,
+        bandwidths,
+        covariance,
         cov_scale,
         evaluations,
         coarse_evaluations,

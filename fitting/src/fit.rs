@@ -111,8 +111,13 @@ pub struct ParamEstimate {
     pub name: String,
     /// Estimate (natural units).
     pub value: f64,
-    /// Standard error; `None` on a bound or where the data do not determine it.
+    /// Standard error; `None` on a bound or where the data do not determine it. From the
+    /// reported covariance ([`Fit::covariance`]).
     pub std_err: Option<f64>,
+    /// The model-based standard error (`s (J^T J)^{-1}`: independent errors), for comparison.
+    pub std_err_model: Option<f64>,
+    /// The sandwich standard error alone ([`crate::robust`]), where computed.
+    pub std_err_robust: Option<f64>,
     /// 95 % confidence interval; `None` on a bound or where undetermined.
     pub ci95: Option<[f64; 2]>,
     /// The bound it ended on.
@@ -229,8 +234,13 @@ pub struct Fit {
     pub n_points: usize,
     /// Parameters `k`.
     pub n_params: usize,
-    /// Factor applied to `(J^T J)^{-1}`.
+    /// Factor applied to `(J^T J)^{-1}` in the model-based covariance.
     pub cov_scale: f64,
+    /// Which covariance gives `std_err`, the intervals, the correlations and the
+    /// predictions' uncertainty.
+    pub covariance: engine::Covariance,
+    /// The robust covariance's bandwidths (profiles, bins), where computed.
+    pub bandwidths: Option<crate::robust::Bandwidths>,
     /// Correlation matrix of the estimates (`None` where a parameter has no variance).
     pub correlation: Vec<Vec<Option<f64>>>,
     /// Closed-form predictions.
@@ -343,6 +353,9 @@ impl Fit {
                 "matrix": self.correlation,
             },
             "leaves_unit_interval": self.leaves_unit_interval,
+            "covariance": self.covariance,
+            "bandwidths": self.bandwidths,
+            "cov_scale": self.cov_scale,
             "min_c": self.min_c,
             "max_c": self.max_c,
             "flow": self.measurement.flow,
@@ -452,13 +465,18 @@ pub fn fit_with_starts(
     let view = profiles.select_bins(&forward.observe);
     let observed: Vec<f64> = view.c[1..].concat();
     let sigma: Vec<f64> = view.c_err[1..].concat();
+    // The values are profiles of the observed bins: the robust covariance knows the grid.
+    let engine_opts = EngineOptions {
+        grid_bins: Some(view.n_bins()),
+        ..opts.engine.clone()
+    };
     let raw = engine::fit(
         &forward,
         coarse.as_ref(),
         &observed,
         &sigma,
         starts,
-        &opts.engine,
+        &engine_opts,
     )
     .map_err(|source| FitError::Engine {
         effects: effect_list(model).join(","),
@@ -490,23 +508,29 @@ fn summarise(
         .enumerate()
         .map(|(i, s)| {
             let value = raw.params[i];
-            let var = raw.cov_u[i][i];
-            let ok = raw.at_bound[i].is_none() && !raw.undetermined[i] && var > 0.0;
-            let sd = var.sqrt();
-            let (std_err, ci95) = if !ok {
-                (None, None)
-            } else if s.log_scale {
-                (
-                    Some(value * sd),
-                    Some([value * (-t * sd).exp(), value * (t * sd).exp()]),
-                )
-            } else {
-                (Some(sd), Some([value - t * sd, value + t * sd]))
+            let interval = |var: f64| -> (Option<f64>, Option<[f64; 2]>) {
+                let ok = raw.at_bound[i].is_none() && !raw.undetermined[i] && var > 0.0;
+                let sd = var.sqrt();
+                if !ok {
+                    (None, None)
+                } else if s.log_scale {
+                    (
+                        Some(value * sd),
+                        Some([value * (-t * sd).exp(), value * (t * sd).exp()]),
+                    )
+                } else {
+                    (Some(sd), Some([value - t * sd, value + t * sd]))
+                }
             };
+            let (std_err, ci95) = interval(raw.cov_u[i][i]);
+            let std_err_model = interval(raw.cov_model_u[i][i]).0;
+            let std_err_robust = raw.cov_robust_u.as_ref().and_then(|c| interval(c[i][i]).0);
             ParamEstimate {
                 name: s.name.clone(),
                 value,
                 std_err,
+                std_err_model,
+                std_err_robust,
                 ci95,
                 at_bound: raw.at_bound[i],
                 undetermined: raw.undetermined[i],
@@ -553,6 +577,8 @@ fn summarise(
         n_points: n,
         n_params: k,
         cov_scale: raw.cov_scale,
+        covariance: raw.covariance,
+        bandwidths: raw.bandwidths,
         correlation,
         predictions,
         min_c: raw.output.min_c,

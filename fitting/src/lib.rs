@@ -49,6 +49,7 @@ pub mod problem;
 pub mod progress;
 pub mod replicas;
 pub mod residuals;
+pub mod robust;
 pub mod simplex;
 pub mod stats;
 pub mod synth;

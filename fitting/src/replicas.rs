@@ -39,6 +39,8 @@ pub struct ParamAgreement {
     pub std_errs: Vec<Option<f64>>,
     /// Largest `|z|` over the pairs of replicas with standard errors.
     pub max_abs_z: Option<f64>,
+    /// The same with the model-based standard errors (independent errors), for comparison.
+    pub max_abs_z_model: Option<f64>,
     /// Every pair consistent at 95 % (`|z| <= 1.96`); `false` where a standard error is missing.
     pub agrees: bool,
     /// Across-replica scatter over the stated errors (about 1 when they are honest).
@@ -121,8 +123,9 @@ pub fn consensus(selections: &[Vec<String>]) -> (Vec<String>, Vec<(String, usize
     (all, some)
 }
 
-/// Pairwise agreement of one parameter (see the module docs).
-pub fn agreement(name: &str, values: &[f64], std_errs: &[Option<f64>]) -> ParamAgreement {
+/// The largest pairwise `|z|` of `values` with standard errors `std_errs`, and whether every
+/// pair had both errors.
+fn max_z(values: &[f64], std_errs: &[Option<f64>]) -> (Option<f64>, bool) {
     let n = values.len();
     let mut max_z: Option<f64> = None;
     let mut all_known = true;
@@ -137,6 +140,19 @@ pub fn agreement(name: &str, values: &[f64], std_errs: &[Option<f64>]) -> ParamA
             }
         }
     }
+    (max_z, all_known)
+}
+
+/// Pairwise agreement of one parameter (see the module docs) with the reported standard
+/// errors `std_errs`; `model_errs` are the model-based ones, compared beside them.
+pub fn agreement(
+    name: &str,
+    values: &[f64],
+    std_errs: &[Option<f64>],
+    model_errs: &[Option<f64>],
+) -> ParamAgreement {
+    let n = values.len();
+    let (max_z, all_known) = max_z(values, std_errs);
     let known: Vec<(f64, f64)> = values
         .iter()
         .zip(std_errs)
@@ -161,6 +177,7 @@ pub fn agreement(name: &str, values: &[f64], std_errs: &[Option<f64>]) -> ParamA
         std_errs: std_errs.to_vec(),
         agrees: all_known && n >= 2 && max_z.is_some_and(|z| z <= 1.96),
         max_abs_z: max_z,
+        max_abs_z_model: self::max_z(values, model_errs).0,
         spread_ratio,
     }
 }
@@ -225,7 +242,8 @@ pub fn diagnose_replicas(
         .map(|(i, p0)| {
             let values: Vec<f64> = fits.iter().map(|f| f.params[i].value).collect();
             let errs: Vec<Option<f64>> = fits.iter().map(|f| f.params[i].std_err).collect();
-            agreement(&p0.name, &values, &errs)
+            let model: Vec<Option<f64>> = fits.iter().map(|f| f.params[i].std_err_model).collect();
+            agreement(&p0.name, &values, &errs, &model)
         })
         .collect();
     let reproducible = by_some.is_empty() && agreement.iter().all(|a| a.agrees);
@@ -276,14 +294,22 @@ mod tests {
     #[test]
     fn agreement_is_pairwise_at_95_percent() {
         // 1.0 +- 0.1 and 1.2 +- 0.1: z = 0.2 / 0.141 = 1.41 -> agree.
-        let a = agreement("beta", &[1.0, 1.2], &[Some(0.1), Some(0.1)]);
+        let a = agreement(
+            "beta",
+            &[1.0, 1.2],
+            &[Some(0.1), Some(0.1)],
+            &[Some(0.05); 2],
+        );
         assert!(a.agrees && (a.max_abs_z.unwrap() - 0.2 / 0.02f64.sqrt()).abs() < 1e-12);
         // A third far off: z = 0.5 / 0.141 = 3.5 -> not.
-        let b = agreement("beta", &[1.0, 1.2, 1.5], &[Some(0.1), Some(0.1), Some(0.1)]);
+        let b = agreement("beta", &[1.0, 1.2, 1.5], &[Some(0.1); 3], &[None; 3]);
         assert!(!b.agrees && b.max_abs_z.unwrap() > 3.0);
         // Spread ratio: values 1.0, 1.2 with errors 0.1: mean 1.1, (1 + 1) / 1 = 2.
         assert!((a.spread_ratio.unwrap() - 2.0).abs() < 1e-12);
         // A missing error cannot agree.
-        assert!(!agreement("k_D", &[1.0, 1.0], &[Some(0.1), None]).agrees);
+        assert!(!agreement("k_D", &[1.0, 1.0], &[Some(0.1), None], &[None; 2]).agrees);
+        // The model-based errors give their own |z|: 0.2 / sqrt(2 * 0.05^2) = 2.83.
+        assert!((a.max_abs_z_model.unwrap() - 0.2 / 0.005f64.sqrt()).abs() < 1e-12);
+        assert!(b.max_abs_z_model.is_none());
     }
 }

@@ -128,6 +128,86 @@ pub fn truth_with_measured(
         .map_err(|e| FitError::Model(format!("synthesising {}: {e}", spec.name)))
 }
 
+/// Noise correlated like coarse-grained particle data: in time an AR(1) process between
+/// consecutive profiles (`rho_t`), in depth a moving average over neighbouring bins with
+/// weights `[smooth_y, 1, smooth_y]` (renormalised at the ends, so every bin keeps its
+/// variance); the marginal standard deviation of every value is `noise_sigma`, the stated
+/// `c_err`. `rho_t = 0`, `smooth_y = 0` is independent noise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CorrelatedNoise {
+    /// Correlation of the noise of one bin between consecutive profiles, in `[0, 1)`.
+    pub rho_t: f64,
+    /// Weight of each neighbouring bin in the moving average across depth, `>= 0`.
+    pub smooth_y: f64,
+}
+
+/// [`synthesize`] with the noise of [`CorrelatedNoise`] instead of independent noise.
+pub fn synthesize_correlated(
+    model: &Model,
+    params: &[f64],
+    spec: &SynthSpec,
+    noise: CorrelatedNoise,
+) -> Result<Dataset, FitError> {
+    if !(0.0..1.0).contains(&noise.rho_t) || !(noise.smooth_y >= 0.0) {
+        return Err(FitError::Model(format!(
+            "synthesising {}: rho_t = {} must lie in [0, 1) and smooth_y = {} be >= 0",
+            spec.name, noise.rho_t, noise.smooth_y
+        )));
+    }
+    let mut ds = synthesize(
+        model,
+        params,
+        &SynthSpec {
+            noise_sigma: 0.0,
+            ..spec.clone()
+        },
+    )?;
+    let nb = spec.gamma_dot.len();
+    let nt = spec.times.len();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.seed);
+    let w = noise.smooth_y;
+    let mut e = vec![0.0; nb];
+    let a = (1.0 - noise.rho_t * noise.rho_t).sqrt();
+    for i in 0..nt {
+        let z: Vec<f64> = (0..nb).map(|_| normal(&mut rng)).collect();
+        let u: Vec<f64> = (0..nb)
+            .map(|k| {
+                let (mut sum, mut norm) = (z[k], 1.0);
+                if k > 0 {
+                    sum += w * z[k - 1];
+                    norm += w * w;
+                }
+                if k + 1 < nb {
+                    sum += w * z[k + 1];
+                    norm += w * w;
+                }
+                sum / norm.sqrt()
+            })
+            .collect();
+        for k in 0..nb {
+            e[k] = if i == 0 {
+                u[k]
+            } else {
+                noise.rho_t * e[k] + a * u[k]
+            };
+            let row = &mut ds.rows[(i + 1) * nb + k];
+            row.c += spec.noise_sigma * e[k];
+            row.c_err = spec.noise_sigma;
+        }
+    }
+    for row in &mut ds.rows[..nb] {
+        row.c_err = spec.noise_sigma;
+    }
+    ds.description = format!(
+        "synthetic: continuum model {:?} with noise {} correlated (rho_t {}, smooth_y {})",
+        model.effect_names(),
+        spec.noise_sigma,
+        noise.rho_t,
+        noise.smooth_y
+    );
+    Ok(ds)
+}
+
 /// A dataset of the model's profiles with noise (see the module documentation).
 pub fn synthesize(model: &Model, params: &[f64], spec: &SynthSpec) -> Result<Dataset, FitError> {
     synthesize_with_diffusivity(model, params, spec, None)

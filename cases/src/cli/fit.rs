@@ -222,7 +222,10 @@ pub(crate) fn fit_report(ds: &Dataset, fit: &Fit) -> String {
         num(fit.aic),
         num(fit.bic)
     ));
-    if fit.cov_scale > 1.0 {
+    if fit.covariance == fitting::engine::Covariance::Robust {
+        out.push_str(&super::replicas::covariance_line(fit));
+        out.push('\n');
+    } else if fit.cov_scale > 1.0 {
         out.push_str(&format!(
             "standard errors scaled by sqrt(chi2_red) = {:.3} (the model misfits)\n",
             fit.cov_scale.sqrt()

@@ -227,6 +227,22 @@ fn onset_report(r: &ReplicaDiagnosis, on: &[Onsets]) -> String {
     )
 }
 
+/// Which covariance gives a fit's standard errors, with the robust one's bandwidths.
+pub(crate) fn covariance_line(f: &fitting::Fit) -> String {
+    match (f.covariance, f.bandwidths) {
+        (fitting::engine::Covariance::Robust, Some(b)) => format!(
+            "standard errors from the correlation-robust covariance (each at least the \
+             model-based one; bandwidths {:.1} profiles x {:.1} bins, residual lag-1 \
+             correlation {:.2} in t, {:.2} in y)",
+            b.t, b.y, b.rho_t, b.rho_y
+        ),
+        _ => format!(
+            "standard errors from the model-based covariance (x {:.2})",
+            f.cov_scale.sqrt()
+        ),
+    }
+}
+
 fn opt(x: Option<f64>) -> String {
     x.map(|v| format!("{v:.2}")).unwrap_or_else(|| "-".into())
 }
@@ -353,17 +369,29 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
     ));
     let mut head = vec!["parameter".to_string()];
     head.extend(r.datasets.iter().cloned());
-    head.extend(["max |z|".into(), "spread".into(), "agree".into()]);
+    head.extend([
+        "max |z|".into(),
+        "max |z| model-based".into(),
+        "spread".into(),
+        "agree".into(),
+    ]);
     let mut rows = vec![head];
-    for a in &r.agreement {
+    for (i, a) in r.agreement.iter().enumerate() {
         let mut row = vec![a.name.clone()];
-        for (v, s) in a.values.iter().zip(&a.std_errs) {
-            row.push(match s {
-                Some(s) => format!("{v:.4} +- {s:.4}"),
-                None => format!("{v:.4} (no error)"),
+        for (k, (v, s)) in a.values.iter().zip(&a.std_errs).enumerate() {
+            let model = r
+                .fits
+                .get(k)
+                .and_then(|f| f.params.get(i))
+                .and_then(|p| p.std_err_model);
+            row.push(match (s, model) {
+                (Some(s), Some(m)) => format!("{v:.4} +- {s:.4} (model-based {m:.4})"),
+                (Some(s), None) => format!("{v:.4} +- {s:.4}"),
+                (None, _) => format!("{v:.4} (no error)"),
             });
         }
         row.push(opt(a.max_abs_z));
+        row.push(opt(a.max_abs_z_model));
         row.push(opt(a.spread_ratio));
         row.push(if a.agrees { "yes" } else { "no" }.into());
         rows.push(row);
@@ -375,10 +403,13 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
                 .iter()
                 .map(|f| format!("{:.3} / {:.4}", f.chi2_red, f.rmse)),
         );
-        row.extend(["".into(), "".into(), "".into()]);
+        row.extend(["".into(), "".into(), "".into(), "".into()]);
         row
     });
     out.push_str(&table(&rows));
+    for (name, f) in r.datasets.iter().zip(&r.fits) {
+        out.push_str(&format!("{name}: {}\n", covariance_line(f)));
+    }
     out.push_str(&format!(
         "\nreproducible: {} (the same selection in every realisation and every parameter \
          consistent at 95 %: |z| <= 1.96 for every pair)\n",
