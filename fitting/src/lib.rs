@@ -14,7 +14,8 @@
 //! - [`replicas`]: [`diagnose_replicas`] diagnoses independent realisations of one case
 //!   together: the effects selected by all, those selected by some, and whether the
 //!   consensus model's parameters agree across the replicas within their intervals.
-//! - [`residuals`], [`stats`]: systematic regions in words, runs tests, correlations.
+//! - [`residuals`], [`stats`]: systematic regions in words, runs tests, correlations;
+//!   [`robust`]: the parameter covariance that holds for residuals correlated in time and depth.
 //! - [`engine`], [`lm`], [`problem`]: the multi-start bounded Levenberg-Marquardt (an argmin
 //!   `Solver`) behind the fits, independent of the physics ([`problem::Forward`]);
 //!   [`simplex`]: its derivative-free mode (argmin's Nelder-Mead on a box transform, with

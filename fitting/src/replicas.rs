@@ -15,8 +15,10 @@
 //!    the measurement model, flow, boundary bins or layering, changes from the start only where
 //!    every replica's diagnosis changed it the same way);
 //! 4. compares the fitted parameters across replicas: for every pair the difference over its
-//!    standard error `z = (p_a - p_b) / sqrt(se_a^2 + se_b^2)`; the parameter **agrees** when
-//!    every pair has `|z| <= 1.96` (the two 95 % intervals are consistent). The spread ratio
+//!    standard error `z = (p_a - p_b) / sqrt(se_a^2 + se_b^2)` (the reported standard errors:
+//!    correlation-robust, [`crate::robust`]; `|z|` with the model-based ones is kept beside it);
+//!    the parameter **agrees** when every pair has `|z| <= 1.96` (the two 95 % intervals are
+//!    consistent). The spread ratio
 //!    `sum_i (p_i - p_w)^2 / se_i^2 / (N - 1)` (`p_w` the inverse-variance mean) says how the
 //!    across-replica scatter compares with the stated intervals (about 1 when they are honest).
 
