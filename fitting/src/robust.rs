@@ -163,7 +163,7 @@ pub fn sandwich(
     k: usize,
 ) -> Option<(Mat, Bandwidths)> {
     let n = r.len();
-    if nb == 0 || n % nb != 0 || n <= k || jac.len() != n {
+    if nb == 0 || !n.is_multiple_of(nb) || n <= k || jac.len() != n {
         return None;
     }
     let nt = n / nb;

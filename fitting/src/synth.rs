@@ -148,7 +148,7 @@ pub fn synthesize_correlated(
     spec: &SynthSpec,
     noise: CorrelatedNoise,
 ) -> Result<Dataset, FitError> {
-    if !(0.0..1.0).contains(&noise.rho_t) || !(noise.smooth_y >= 0.0) {
+    if !(0.0..1.0).contains(&noise.rho_t) || noise.smooth_y.is_nan() || noise.smooth_y < 0.0 {
         return Err(FitError::Model(format!(
             "synthesising {}: rho_t = {} must lie in [0, 1) and smooth_y = {} be >= 0",
             spec.name, noise.rho_t, noise.smooth_y
