@@ -61,5 +61,8 @@ pub use material::{Material, MaterialId, MaterialTable};
 pub use mesh::{MeshWall, TriMesh};
 pub use observe::{CheckpointWriter, Energy, EnergyRecorder, Observer};
 pub use particles::{ParticleKind, Particles, Sphere};
-pub use system::{DEFAULT_PARALLEL_GRAIN, MemoryUse, Parameters, System, SystemBuilder, WallMass};
+pub use system::{
+    DEFAULT_PARALLEL_GRAIN, MemoryUse, Parameters, StageTimes, System, SystemBuilder, ThreadTimes,
+    WallMass,
+};
 pub use walls::{Motion, MotionId, Plane};

@@ -250,6 +250,7 @@ impl System {
             grain: crate::system::DEFAULT_PARALLEL_GRAIN,
             stop_after_drift: false,
             work_mask: Vec::new(),
+            stage_times: Default::default(),
         })
     }
 }

@@ -428,6 +428,7 @@ impl<N: NormalForce, R: RollingResistance> SystemBuilder<N, R> {
             grain: self.parallel_grain,
             stop_after_drift: false,
             work_mask: Vec::new(),
+            stage_times: Default::default(),
         };
         sys.n_free = sys.p.free_count();
         sys.rebuild();

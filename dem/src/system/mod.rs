@@ -41,11 +41,13 @@ mod memory;
 mod neighbours;
 mod remove;
 mod segment;
+mod stages;
 
 pub use builder::{DEFAULT_PARALLEL_GRAIN, Parameters, SystemBuilder, WallMass};
 pub use memory::MemoryUse;
 pub(crate) use memory::cap as heap_bytes;
 pub(crate) use remove::REMOVED as REMOVED_ID;
+pub use stages::{StageTimes, ThreadTimes};
 
 use crate::boundary::SimBox;
 use crate::contact::{
@@ -110,6 +112,8 @@ pub struct System<N = NormalModel, R = RollingModel> {
     /// Per particle: whether its wall work counts in `wall_work` (empty: all; the ghosts of
     /// a decomposed run's rank do not count).
     pub(crate) work_mask: Vec<bool>,
+    /// Wall time per stage (profiling only; not checkpointed, never read by the arithmetic).
+    pub(crate) stage_times: StageTimes,
 }
 
 impl<N: NormalForce, R: RollingResistance> System<N, R> {
@@ -260,6 +264,17 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
     /// [`System::run`] is faster for many steps: it keeps its thread team across steps.
     pub fn step(&mut self) -> Result<()> {
         self.advance(1)
+    }
+
+    /// Wall time spent per stage of the step loop and the list build since the system was
+    /// built or [`System::reset_stage_times`] (see [`StageTimes`]).
+    pub fn stage_times(&self) -> &StageTimes {
+        &self.stage_times
+    }
+
+    /// Sets the stage clocks of [`System::stage_times`] to zero.
+    pub fn reset_stage_times(&mut self) {
+        self.stage_times = StageTimes::default();
     }
 
     /// Sets the least work (neighbour pairs plus free particles) per thread below which a

@@ -3,14 +3,44 @@
 
 use super::System;
 use super::remove::plane_rows;
+use super::stages::Lap;
 use crate::contact::{NormalForce, RollingResistance};
 use crate::detection::grid::Grid;
 use crate::detection::verlet::{self, Partition};
+use crate::error::{DemError, Result, invalid};
 
 impl<N: NormalForce, R: RollingResistance> System<N, R> {
+    /// Sets the Verlet skin [m] (finite, > 0, and the cut-off `2 R_max + skin` at most half
+    /// of every periodic length) and rebuilds the neighbour list with it now. The forces of
+    /// the current state stay valid (the old list held every contact). The list order, hence
+    /// the summation order of later steps, depends on the skin, so results do too (at the
+    /// last bits); they stay bitwise independent of the thread count.
+    pub fn set_skin(&mut self, skin: f64) -> Result<()> {
+        if !(skin.is_finite() && skin > 0.0) {
+            return Err(invalid("skin", skin, "finite, > 0 m"));
+        }
+        let grid = Grid::new(&self.sbox, &self.p.radius, skin);
+        let cutoff = grid.max_cutoff(skin);
+        for ax in 0..3 {
+            let l = self.sbox.hi[ax] - self.sbox.lo[ax];
+            if self.sbox.periodic[ax] && l < 2.0 * cutoff {
+                return Err(DemError::BoxTooSmall {
+                    axis: ax,
+                    length: l,
+                    cutoff,
+                });
+            }
+        }
+        self.params.skin = skin;
+        self.grid = grid;
+        self.rebuild();
+        Ok(())
+    }
+
     /// Wraps positions, reorders particles if due, rebuilds grid and neighbour list
     /// (carrying histories over) and the parallel partition.
     pub(crate) fn rebuild(&mut self) {
+        let mut clock = Lap::start();
         let n = self.p.len();
         for k in 0..n {
             let (y, img) = self.sbox.wrap(self.p.position[k]);
@@ -62,7 +92,9 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
                 moved = Some(perm);
             }
         }
+        self.stage_times.wrap_reorder += clock.lap();
         self.grid.fill(&self.sbox, &self.p.position);
+        self.stage_times.grid_fill += clock.lap();
         let pairs = verlet::find_pairs(
             &self.grid,
             &self.sbox,
@@ -71,6 +103,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             &self.p.kind,
             self.params.skin,
         );
+        self.stage_times.find_pairs += clock.lap();
         let old = std::mem::take(&mut self.list);
         self.list = verlet::build_list(
             n,
@@ -81,5 +114,6 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
         );
         self.ref_pos.clone_from(&self.p.position);
         self.partition = Partition::default();
+        self.stage_times.build_list += clock.lap();
     }
 }

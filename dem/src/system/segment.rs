@@ -4,6 +4,7 @@
 
 use super::System;
 use super::forces::{Ctx, Fixed, RangeMut, Report, pass_b};
+use super::stages::{Lap, ThreadTimes};
 use crate::boundary::SimBox;
 use crate::contact::{ContactForce, ContactHistory, NormalForce, PlasticMemory, RollingResistance};
 use crate::detection::verlet::{BLOCK, Partition};
@@ -29,10 +30,12 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
         forces_first: bool,
         kick: bool,
     ) -> (u64, SegmentEnd) {
+        let mut clock = Lap::start();
         let n = self.p.len();
         let want = self.step_threads();
         if self.partition.ranges.is_empty() || self.partition.want != want {
             self.partition = Partition::new(n, &self.list, want);
+            self.stage_times.partition += clock.lap();
         }
         self.cross_buf.resize(self.partition.cross.len(), None);
         self.block_work.resize(n.div_ceil(BLOCK), 0.0);
@@ -86,6 +89,9 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             stop_after_drift: self.stop_after_drift,
             barrier: Barrier::new(nt),
             slots: (0..nt).map(|_| Mutex::new(Slot::default())).collect(),
+            times: (0..nt)
+                .map(|_| Mutex::new(ThreadTimes::default()))
+                .collect(),
         };
         let start = (self.time, self.step, self.wall_work);
         let out = if nt == 1 {
@@ -100,6 +106,14 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             })
         };
         let (done, end, (time, step, wall_work)) = out;
+        let times: Vec<ThreadTimes> = team
+            .times
+            .into_iter()
+            .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()))
+            .collect();
+        let own = times[0].total();
+        self.stage_times.add_threads(&times);
+        self.stage_times.team_start_join += (clock.lap() - own).max(0.0);
         self.time = time;
         self.step = step;
         self.wall_work = wall_work;
@@ -213,6 +227,8 @@ struct Team<'a, N, R> {
     stop_after_drift: bool,
     barrier: Barrier,
     slots: Vec<Mutex<Slot>>,
+    /// Each thread's stage clocks, stored when its step loop returns.
+    times: Vec<Mutex<ThreadTimes>>,
 }
 
 /// Time, step count and wall work carried through a segment.
@@ -231,12 +247,28 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
     fn body(
         &self,
         t: usize,
-        (mut time, mut step, mut wall_work): Clock,
+        start: Clock,
         steps: u64,
         forces_first: bool,
     ) -> (u64, SegmentEnd, Clock) {
+        let mut tt = ThreadTimes::default();
+        let out = self.step_loop(t, start, steps, forces_first, &mut tt);
+        *self.times[t].lock().unwrap_or_else(|e| e.into_inner()) = tt;
+        out
+    }
+
+    /// The step loop of [`Self::body`], adding its stage times to `tt`.
+    fn step_loop(
+        &self,
+        t: usize,
+        (mut time, mut step, mut wall_work): Clock,
+        steps: u64,
+        forces_first: bool,
+        tt: &mut ThreadTimes,
+    ) -> (u64, SegmentEnd, Clock) {
         // a panic here must not leave the other threads waiting at a barrier
         let _guard = PoisonOnPanic(&self.barrier);
+        let mut clock = Lap::start();
         let nt = self.slots.len();
         let mut done = 0u64;
         let mut pending = forces_first;
@@ -263,6 +295,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                 time = t_new;
                 step += 1;
                 done += 1;
+                tt.drift += clock.lap();
                 self.barrier.wait();
                 let (mut gmd2, mut gbad) = (0.0f64, (u64::MAX, 0usize));
                 for u in 0..nt {
@@ -270,6 +303,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                     gmd2 = gmd2.max(s.md2);
                     gbad = gbad.min(s.bad);
                 }
+                tt.wait_drift += clock.lap();
                 if gbad.0 != u64::MAX {
                     return (
                         done,
@@ -297,10 +331,13 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                 .extend(self.fixed.meshes.iter().map(|m| m.motion.at(time)));
             // SAFETY: pass A, see `Team`; barrier below.
             let rep_a = unsafe { self.pass_a(t, &walls) };
+            tt.pass_a += clock.lap();
             self.barrier.wait();
+            tt.wait_a += clock.lap();
             // SAFETY: pass B, see `Team`; barrier below.
             let rep_b = unsafe { self.pass_b(t, &walls) };
             self.slot(t).report = Report::merge(rep_a, rep_b);
+            tt.pass_b += clock.lap();
             self.barrier.wait();
             let mut report = Report::NONE;
             for u in 0..nt {
@@ -311,6 +348,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                 let w = unsafe { self.block_work.all() };
                 wall_work += w.iter().sum::<f64>() * self.fixed.dt;
             }
+            tt.wait_b += clock.lap();
             if report.any() {
                 return (done, SegmentEnd::Forces(report), (time, step, wall_work));
             }

@@ -36,6 +36,14 @@ pub struct DemBenchArgs {
     /// `segflow demo` (its start state after placement and settling; --tile must stay 2).
     #[arg(long, value_enum, default_value_t = BenchSystem::Chute)]
     pub system: BenchSystem,
+    /// Verlet skin [m] instead of the system's own (the benchmark chute: 1 mm, as the peer
+    /// deck; the demo: half the smallest radius, 0.5 mm).
+    #[arg(long)]
+    pub skin: Option<f64>,
+    /// Least work (pairs plus free spheres) per thread of a step instead of the engine's
+    /// default parallel grain (smaller: small systems use more threads).
+    #[arg(long)]
+    pub grain: Option<usize>,
     /// Thread counts to run (the global `--threads 1,2`; default: 1 and all cores).
     #[arg(skip)]
     pub threads: Vec<usize>,
@@ -105,6 +113,9 @@ pub struct DemBenchRun {
     /// program, the embedded and tiled start state and the allocator's overhead) [bytes];
     /// `None` where the system does not tell.
     pub peak_rss_bytes: Option<u64>,
+    /// Wall time per stage of the timed steps (list build and, per team thread, the step
+    /// loop's passes and barrier waits) [s].
+    pub stages: dem::StageTimes,
 }
 
 /// Peak resident set size of this process [bytes] (Linux `VmHWM`).
@@ -187,7 +198,14 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
                     .context("building the chute")?,
                 BenchSystem::Demo => demo_system()?,
             };
+            if let Some(skin) = args.skin {
+                sys.set_skin(skin).context("--skin")?;
+            }
+            if let Some(grain) = args.grain {
+                sys.set_parallel_grain(grain);
+            }
             sys.run(args.warmup, &mut []).context("warm-up")?;
+            sys.reset_stage_times();
             let b0 = sys.neighbour_builds();
             let c0 = process_cpu_seconds();
             let t0 = Instant::now();
@@ -219,6 +237,7 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
                 memory,
                 bytes_per_sphere: memory.per_particle(p.len()),
                 peak_rss_bytes: peak_rss_bytes(),
+                stages: sys.stage_times().clone(),
             })
         })?;
         runs.push(r);
@@ -258,6 +277,59 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
             ]);
         }
         print!("{}", table(&rows));
+        print!("{}", stage_table(&runs));
     }
     Ok(())
+}
+
+/// Seconds per stage of each run (the list build on the calling thread, then each team
+/// thread's passes and barrier waits), with the share of the run's wall time.
+fn stage_table(runs: &[DemBenchRun]) -> String {
+    let mut head = vec!["stage".to_string()];
+    for r in runs {
+        head.push(format!("{} thr: s", r.threads));
+        head.push("%".into());
+    }
+    let build: [(&str, fn(&dem::StageTimes) -> f64); 6] = [
+        ("wrap + reorder", |s| s.wrap_reorder),
+        ("grid fill", |s| s.grid_fill),
+        ("find pairs", |s| s.find_pairs),
+        ("build list", |s| s.build_list),
+        ("partition", |s| s.partition),
+        ("team start/join", |s| s.team_start_join),
+    ];
+    let step: [(&str, fn(&dem::ThreadTimes) -> f64); 6] = [
+        ("drift", |t| t.drift),
+        ("wait after drift", |t| t.wait_drift),
+        ("pass A", |t| t.pass_a),
+        ("wait after A", |t| t.wait_a),
+        ("pass B", |t| t.pass_b),
+        ("wait after B", |t| t.wait_b),
+    ];
+    let cell =
+        |v: f64, r: &DemBenchRun| vec![format!("{v:.3}"), format!("{:.1}", 100.0 * v / r.seconds)];
+    let mut rows = vec![head];
+    for (name, f) in build {
+        let mut row = vec![name.to_string()];
+        runs.iter().for_each(|r| row.extend(cell(f(&r.stages), r)));
+        rows.push(row);
+    }
+    let nt = runs
+        .iter()
+        .map(|r| r.stages.threads.len())
+        .max()
+        .unwrap_or(0);
+    for t in 0..nt {
+        for (name, f) in step {
+            let mut row = vec![format!("thread {t}: {name}")];
+            for r in runs {
+                match r.stages.threads.get(t) {
+                    Some(tt) => row.extend(cell(f(tt), r)),
+                    None => row.extend(["-".to_string(), "-".to_string()]),
+                }
+            }
+            rows.push(row);
+        }
+    }
+    table(&rows)
 }
