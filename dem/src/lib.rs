@@ -62,7 +62,7 @@ pub use mesh::{MeshWall, TriMesh};
 pub use observe::{CheckpointWriter, Energy, EnergyRecorder, Observer};
 pub use particles::{ParticleKind, Particles, Sphere};
 pub use system::{
-    DEFAULT_PARALLEL_GRAIN, MemoryUse, Parameters, StageTimes, System, SystemBuilder, ThreadTimes,
-    WallMass,
+    DEFAULT_CONTACT_WEIGHT, DEFAULT_PARALLEL_GRAIN, MemoryUse, Parameters, StageTimes, System,
+    SystemBuilder, ThreadTimes, WallMass,
 };
 pub use walls::{Motion, MotionId, Plane};

@@ -43,6 +43,29 @@ fn chute_is_bitwise_identical_for_any_thread_count() {
     }
 }
 
+/// The weight of the contacts in the split into thread ranges moves the split, never a bit
+/// of the result.
+#[test]
+fn the_contact_weight_of_the_split_changes_no_result() {
+    let data = chute_data(1, 1).unwrap();
+    let run = |threads: usize, weight: f64| {
+        in_pool(threads, || {
+            let mut sys = chute_builder(&data, &ChuteSetup::default())
+                .unwrap()
+                .build()
+                .unwrap();
+            sys.set_contact_weight(weight);
+            sys.run(150, &mut []).unwrap();
+            assert_eq!(sys.step_threads(), threads);
+            sys.checkpoint_bytes()
+        })
+    };
+    let one = run(1, 0.0);
+    for w in [0.0, 4.0, 50.0] {
+        assert!(run(2, w) == one, "2 threads, contact weight {w}");
+    }
+}
+
 /// Polydisperse (size ratio 14), plastic contacts, rotating wall particles, planes.
 #[test]
 fn polydisperse_drum_with_walls_is_bitwise_identical() {

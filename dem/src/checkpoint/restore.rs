@@ -251,6 +251,7 @@ impl System {
             stop_after_drift: false,
             work_mask: Vec::new(),
             stage_times: Default::default(),
+            contact_weight: crate::system::DEFAULT_CONTACT_WEIGHT,
         })
     }
 }

@@ -310,23 +310,40 @@ pub(crate) struct Partition {
 }
 
 impl Partition {
-    /// Splits `n` particles of `list` into at most `want` ranges.
-    pub fn new(n: usize, list: &PairList, want: usize) -> Self {
+    /// Splits `n` particles of `list` into at most `want` ranges, balanced by the work
+    /// `pairs + particles + contact_weight x contacts`, where `contacts[b]` is the number of
+    /// pairs in contact among the rows of block `b` (empty: no contact term). The split
+    /// changes no result (see above), only the balance of the threads.
+    pub fn new(
+        n: usize,
+        list: &PairList,
+        want: usize,
+        contacts: &[u32],
+        contact_weight: f64,
+    ) -> Self {
         let n_blocks = n.div_ceil(BLOCK).max(1);
         let r = want.clamp(1, n_blocks);
         let mut ranges = Vec::with_capacity(r);
-        let total = list.len() as f64 + n as f64;
+        // the work before each block boundary b * BLOCK, b = 0..=n_blocks
+        let mut before = Vec::with_capacity(n_blocks + 1);
+        let mut c = 0.0f64;
+        for b in 0..=n_blocks {
+            let k = (b * BLOCK).min(n);
+            before.push(list.row_start.get(k).map_or(0.0, |&v| v as f64) + k as f64 + c);
+            if let Some(&cb) = contacts.get(b) {
+                c += contact_weight * cb as f64;
+            }
+        }
+        let total = before[n_blocks];
         let mut start = 0usize;
         for t in 0..r {
             let end = if t + 1 == r {
                 n
             } else {
-                // first block boundary where the work (pairs + particles) reaches (t+1)/r
+                // first block boundary where the work reaches (t+1)/r
                 let target = total * (t + 1) as f64 / r as f64;
                 let mut b = start / BLOCK + 1;
-                while b < n_blocks
-                    && (list.row_start[(b * BLOCK).min(n)] as f64 + (b * BLOCK) as f64) < target
-                {
+                while b < n_blocks && before[b] < target {
                     b += 1;
                 }
                 (b * BLOCK).min(n)
@@ -372,6 +389,56 @@ impl Partition {
             cross_start,
             incoming,
             incoming_start,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A list of `n` particles with `per_row` pairs in every row (partners the next ones).
+    fn uniform_list(n: usize, per_row: usize) -> PairList {
+        let mut l = PairList::default();
+        l.row_start.push(0);
+        for i in 0..n {
+            for j in i + 1..(i + 1 + per_row).min(n) {
+                l.i.push(i as u32);
+                l.j.push(j as u32);
+                l.shift.push(13);
+                l.spring.push(Vector3::zeros());
+            }
+            l.row_start.push(l.i.len() as u32);
+        }
+        l
+    }
+
+    #[test]
+    fn contacts_move_the_split_towards_the_dense_blocks() {
+        let n = 8 * BLOCK;
+        let list = uniform_list(n, 4);
+        // no contact term: the middle block boundary
+        let even = Partition::new(n, &list, 2, &[], 0.0);
+        assert_eq!(even.ranges, vec![(0, 4 * BLOCK), (4 * BLOCK, n)]);
+        // every pair of the first two blocks in contact, weight 4: the first range shrinks
+        let mut contacts = vec![0u32; 8];
+        contacts[0] = (4 * BLOCK) as u32;
+        contacts[1] = (4 * BLOCK) as u32;
+        let dense = Partition::new(n, &list, 2, &contacts, 4.0);
+        assert_eq!(dense.ranges.len(), 2);
+        assert!(
+            dense.ranges[0].1 < 4 * BLOCK,
+            "split {:?} should move below the middle",
+            dense.ranges
+        );
+        // weight 0 ignores the counts
+        let ignored = Partition::new(n, &list, 2, &contacts, 0.0);
+        assert_eq!(ignored.ranges, even.ranges);
+        // the ranges cover every particle once, whatever the weights
+        for p in [&even, &dense] {
+            assert_eq!(p.ranges.first().unwrap().0, 0);
+            assert_eq!(p.ranges.last().unwrap().1, n);
+            assert!(p.ranges.windows(2).all(|w| w[0].1 == w[1].0));
         }
     }
 }

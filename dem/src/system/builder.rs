@@ -87,6 +87,12 @@ pub struct SystemBuilder<N = NormalModel, R = RollingModel> {
 /// faster on two threads.
 pub const DEFAULT_PARALLEL_GRAIN: usize = 8192;
 
+/// Default weight of a pair in contact (against 1 for a listed pair out of contact and 1 per
+/// particle) in the split into thread ranges ([`System::set_contact_weight`]). Measured on
+/// the demo chute on two threads (thread CPU time of pass B): thread 0 did 55-57 % of the
+/// work with weight 0, 52-53 % with 2, 51 % with 3 to 8; on the benchmark chute 50 % with any.
+pub const DEFAULT_CONTACT_WEIGHT: f64 = 4.0;
+
 impl SystemBuilder {
     /// A builder for a system in `sbox` with the seed's `elastic` law, no gravity, time step
     /// 1/4 of the Rayleigh time.
@@ -429,6 +435,7 @@ impl<N: NormalForce, R: RollingResistance> SystemBuilder<N, R> {
             stop_after_drift: false,
             work_mask: Vec::new(),
             stage_times: Default::default(),
+            contact_weight: crate::system::DEFAULT_CONTACT_WEIGHT,
         };
         sys.n_free = sys.p.free_count();
         sys.rebuild();

@@ -43,7 +43,9 @@ mod remove;
 mod segment;
 mod stages;
 
-pub use builder::{DEFAULT_PARALLEL_GRAIN, Parameters, SystemBuilder, WallMass};
+pub use builder::{
+    DEFAULT_CONTACT_WEIGHT, DEFAULT_PARALLEL_GRAIN, Parameters, SystemBuilder, WallMass,
+};
 pub use memory::MemoryUse;
 pub(crate) use memory::cap as heap_bytes;
 pub(crate) use remove::REMOVED as REMOVED_ID;
@@ -114,6 +116,9 @@ pub struct System<N = NormalModel, R = RollingModel> {
     pub(crate) work_mask: Vec<bool>,
     /// Wall time per stage (profiling only; not checkpointed, never read by the arithmetic).
     pub(crate) stage_times: StageTimes,
+    /// Weight of a pair in contact against a listed pair out of contact in the thread
+    /// partition (see [`System::set_contact_weight`]).
+    pub(crate) contact_weight: f64,
 }
 
 impl<N: NormalForce, R: RollingResistance> System<N, R> {
@@ -283,6 +288,18 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
     /// blocks). Results do not depend on it.
     pub fn set_parallel_grain(&mut self, grain: usize) {
         self.grain = grain.max(1);
+    }
+
+    /// Sets how much more a pair in contact weighs than a listed pair out of contact when the
+    /// particles are split into thread ranges (default [`DEFAULT_CONTACT_WEIGHT`]; 0 balances
+    /// pairs plus particles only). Results do not depend on it.
+    pub fn set_contact_weight(&mut self, weight: f64) {
+        self.contact_weight = if weight.is_finite() {
+            weight.max(0.0)
+        } else {
+            0.0
+        };
+        self.partition = Partition::default();
     }
 
     /// The number of threads (= particle ranges) a step uses now: the current rayon pool's

@@ -4,7 +4,7 @@
 
 use super::System;
 use super::forces::{Ctx, Fixed, RangeMut, Report, pass_b};
-use super::stages::{Lap, ThreadTimes};
+use super::stages::{Lap, ThreadTimes, thread_cpu};
 use crate::boundary::SimBox;
 use crate::contact::{ContactForce, ContactHistory, NormalForce, PlasticMemory, RollingResistance};
 use crate::detection::verlet::{BLOCK, Partition};
@@ -34,7 +34,12 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
         let n = self.p.len();
         let want = self.step_threads();
         if self.partition.ranges.is_empty() || self.partition.want != want {
-            self.partition = Partition::new(n, &self.list, want);
+            let contacts = if want > 1 && self.contact_weight > 0.0 {
+                self.contacts_per_block()
+            } else {
+                Vec::new()
+            };
+            self.partition = Partition::new(n, &self.list, want, &contacts, self.contact_weight);
             self.stage_times.partition += clock.lap();
         }
         self.cross_buf.resize(self.partition.cross.len(), None);
@@ -118,6 +123,31 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
         self.step = step;
         self.wall_work = wall_work;
         (done, end)
+    }
+
+    /// The number of listed pairs in contact (overlapping now) per [`BLOCK`] of first
+    /// particles: the expensive pairs of pass B, which the partition weighs more.
+    fn contacts_per_block(&self) -> Vec<u32> {
+        use rayon::prelude::*;
+        let n = self.p.len();
+        let (pos, rad, l) = (&self.p.position, &self.p.radius, &self.list);
+        (0..n.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| {
+                let (q0, q1) = (
+                    l.row_start[b * BLOCK] as usize,
+                    l.row_start[((b + 1) * BLOCK).min(n)] as usize,
+                );
+                (q0..q1)
+                    .filter(|&q| {
+                        let (i, j) = (l.i[q] as usize, l.j[q] as usize);
+                        let d = pos[i] - pos[j] - self.shifts[l.shift[q] as usize];
+                        let rs = rad[i] + rad[j];
+                        d.norm_squared() < rs * rs
+                    })
+                    .count() as u32
+            })
+            .collect()
     }
 
     /// One drift (first half kick and drift of every particle, walls to their prescribed
@@ -252,7 +282,9 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
         forces_first: bool,
     ) -> (u64, SegmentEnd, Clock) {
         let mut tt = ThreadTimes::default();
+        let c0 = thread_cpu();
         let out = self.step_loop(t, start, steps, forces_first, &mut tt);
+        tt.loop_cpu = thread_cpu() - c0;
         *self.times[t].lock().unwrap_or_else(|e| e.into_inner()) = tt;
         out
     }
@@ -334,10 +366,12 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
             tt.pass_a += clock.lap();
             self.barrier.wait();
             tt.wait_a += clock.lap();
+            let cb = thread_cpu();
             // SAFETY: pass B, see `Team`; barrier below.
             let rep_b = unsafe { self.pass_b(t, &walls) };
             self.slot(t).report = Report::merge(rep_a, rep_b);
             tt.pass_b += clock.lap();
+            tt.pass_b_cpu += thread_cpu() - cb;
             self.barrier.wait();
             let mut report = Report::NONE;
             for u in 0..nt {

@@ -45,6 +45,11 @@ pub struct ThreadTimes {
     pub pass_b: f64,
     /// Waiting at the barrier after pass B, the report reduction and the wall work.
     pub wait_b: f64,
+    /// CPU time of the thread in pass B (its own clock, so time the thread was descheduled
+    /// is not counted: on a shared machine this, not `pass_b`, shows the load balance).
+    pub pass_b_cpu: f64,
+    /// CPU time of the thread in its whole step loop (spinning at barriers included).
+    pub loop_cpu: f64,
 }
 
 impl ThreadTimes {
@@ -61,6 +66,8 @@ impl ThreadTimes {
         self.wait_a += o.wait_a;
         self.pass_b += o.pass_b;
         self.wait_b += o.wait_b;
+        self.pass_b_cpu += o.pass_b_cpu;
+        self.loop_cpu += o.loop_cpu;
     }
 }
 
@@ -96,4 +103,22 @@ impl Lap {
         self.0 = now;
         s
     }
+}
+
+/// CPU time of the calling thread [s] (`CLOCK_THREAD_CPUTIME_ID`; 0 where unavailable).
+#[allow(unsafe_code)]
+pub(crate) fn thread_cpu() -> f64 {
+    #[cfg(target_os = "linux")]
+    {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `ts` is a valid, writable timespec; the call only writes it.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+        if rc == 0 {
+            return ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64;
+        }
+    }
+    0.0
 }

@@ -44,6 +44,10 @@ pub struct DemBenchArgs {
     /// default parallel grain (smaller: small systems use more threads).
     #[arg(long)]
     pub grain: Option<usize>,
+    /// Weight of a pair in contact in the split into thread ranges instead of the engine's
+    /// default (0: pairs plus particles only).
+    #[arg(long)]
+    pub contact_weight: Option<f64>,
     /// Thread counts to run (the global `--threads 1,2`; default: 1 and all cores).
     #[arg(skip)]
     pub threads: Vec<usize>,
@@ -201,6 +205,9 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
             if let Some(skin) = args.skin {
                 sys.set_skin(skin).context("--skin")?;
             }
+            if let Some(w) = args.contact_weight {
+                sys.set_contact_weight(w);
+            }
             if let Some(grain) = args.grain {
                 sys.set_parallel_grain(grain);
             }
@@ -298,13 +305,15 @@ fn stage_table(runs: &[DemBenchRun]) -> String {
         ("partition", |s| s.partition),
         ("team start/join", |s| s.team_start_join),
     ];
-    let step: [(&str, fn(&dem::ThreadTimes) -> f64); 6] = [
+    let step: [(&str, fn(&dem::ThreadTimes) -> f64); 8] = [
         ("drift", |t| t.drift),
         ("wait after drift", |t| t.wait_drift),
         ("pass A", |t| t.pass_a),
         ("wait after A", |t| t.wait_a),
         ("pass B", |t| t.pass_b),
         ("wait after B", |t| t.wait_b),
+        ("pass B, thread CPU", |t| t.pass_b_cpu),
+        ("step loop, thread CPU", |t| t.loop_cpu),
     ];
     let cell =
         |v: f64, r: &DemBenchRun| vec![format!("{v:.3}"), format!("{:.1}", 100.0 * v / r.seconds)];
