@@ -287,7 +287,8 @@ pub(crate) const BLOCK: usize = 256;
 /// The split of particles (and their rows of pairs) into contiguous ranges processed in
 /// parallel, and the bookkeeping for pairs whose second particle lies in a later range.
 ///
-/// Ranges are unions of whole [`BLOCK`]s, balanced by number of pairs. A pair whose both
+/// Ranges are unions of whole [`BLOCK`]s, balanced by pairs plus particles plus weighted
+/// pairs in contact. A pair whose both
 /// particles lie in the same range is accumulated directly; a *cross* pair (`j` in a later
 /// range) is evaluated first into a buffer slot; its range adds it to `i` in row order and the
 /// range of `j` adds it (as `incoming`) before its own pairs. The floating-point summation

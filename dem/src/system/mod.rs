@@ -20,7 +20,8 @@
 //!
 //! Parallel scheme (bitwise identical results for any thread count): the half neighbour list
 //! is sorted by `(i, j)` and particles are split into contiguous ranges, one per thread,
-//! balanced by pairs plus particles (see `detection::verlet::Partition`). Between two
+//! balanced by pairs plus particles plus weighted pairs in contact (see
+//! `detection::verlet::Partition`). Between two
 //! neighbour-list builds the steps run on a fixed team of threads (`crate::team`) that meet
 //! at three barriers per step: (1) half kick and drift of each range; (A) the pairs that
 //! cross from one range into a later one are evaluated into per-pair buffer slots, split
