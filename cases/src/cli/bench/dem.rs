@@ -289,6 +289,11 @@ pub fn run(args: DemBenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Reads one list-build stage of [`dem::StageTimes`].
+type BuildStage = fn(&dem::StageTimes) -> f64;
+/// Reads one step stage of a team thread's [`dem::ThreadTimes`].
+type StepStage = fn(&dem::ThreadTimes) -> f64;
+
 /// Seconds per stage of each run (the list build on the calling thread, then each team
 /// thread's passes and barrier waits), with the share of the run's wall time.
 fn stage_table(runs: &[DemBenchRun]) -> String {
@@ -297,7 +302,7 @@ fn stage_table(runs: &[DemBenchRun]) -> String {
         head.push(format!("{} thr: s", r.threads));
         head.push("%".into());
     }
-    let build: [(&str, fn(&dem::StageTimes) -> f64); 6] = [
+    let build: [(&str, BuildStage); 6] = [
         ("wrap + reorder", |s| s.wrap_reorder),
         ("grid fill", |s| s.grid_fill),
         ("find pairs", |s| s.find_pairs),
@@ -305,7 +310,7 @@ fn stage_table(runs: &[DemBenchRun]) -> String {
         ("partition", |s| s.partition),
         ("team start/join", |s| s.team_start_join),
     ];
-    let step: [(&str, fn(&dem::ThreadTimes) -> f64); 8] = [
+    let step: [(&str, StepStage); 8] = [
         ("drift", |t| t.drift),
         ("wait after drift", |t| t.wait_drift),
         ("pass A", |t| t.pass_a),
