@@ -20,7 +20,8 @@
 //!
 //! Parallel scheme (bitwise identical results for any thread count): the half neighbour list
 //! is sorted by `(i, j)` and particles are split into contiguous ranges, one per thread,
-//! balanced by pairs plus particles (see `detection::verlet::Partition`). Between two
+//! balanced by pairs plus particles plus weighted pairs in contact (see
+//! `detection::verlet::Partition`). Between two
 //! neighbour-list builds the steps run on a fixed team of threads (`crate::team`) that meet
 //! at three barriers per step: (1) half kick and drift of each range; (A) the pairs that
 //! cross from one range into a later one are evaluated into per-pair buffer slots, split
@@ -41,11 +42,15 @@ mod memory;
 mod neighbours;
 mod remove;
 mod segment;
+mod stages;
 
-pub use builder::{DEFAULT_PARALLEL_GRAIN, Parameters, SystemBuilder, WallMass};
+pub use builder::{
+    DEFAULT_CONTACT_WEIGHT, DEFAULT_PARALLEL_GRAIN, Parameters, SystemBuilder, WallMass,
+};
 pub use memory::MemoryUse;
 pub(crate) use memory::cap as heap_bytes;
 pub(crate) use remove::REMOVED as REMOVED_ID;
+pub use stages::{StageTimes, ThreadTimes};
 
 use crate::boundary::SimBox;
 use crate::contact::{
@@ -110,6 +115,11 @@ pub struct System<N = NormalModel, R = RollingModel> {
     /// Per particle: whether its wall work counts in `wall_work` (empty: all; the ghosts of
     /// a decomposed run's rank do not count).
     pub(crate) work_mask: Vec<bool>,
+    /// Wall time per stage (profiling only; not checkpointed, never read by the arithmetic).
+    pub(crate) stage_times: StageTimes,
+    /// Weight of a pair in contact against a listed pair out of contact in the thread
+    /// partition (see [`System::set_contact_weight`]).
+    pub(crate) contact_weight: f64,
 }
 
 impl<N: NormalForce, R: RollingResistance> System<N, R> {
@@ -262,12 +272,35 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
         self.advance(1)
     }
 
+    /// Wall time spent per stage of the step loop and the list build since the system was
+    /// built or [`System::reset_stage_times`] (see [`StageTimes`]).
+    pub fn stage_times(&self) -> &StageTimes {
+        &self.stage_times
+    }
+
+    /// Sets the stage clocks of [`System::stage_times`] to zero.
+    pub fn reset_stage_times(&mut self) {
+        self.stage_times = StageTimes::default();
+    }
+
     /// Sets the least work (neighbour pairs plus free particles) per thread below which a
     /// step runs on fewer threads than the rayon pool has (default
     /// [`DEFAULT_PARALLEL_GRAIN`]; 1 uses every thread whenever there are enough particle
     /// blocks). Results do not depend on it.
     pub fn set_parallel_grain(&mut self, grain: usize) {
         self.grain = grain.max(1);
+    }
+
+    /// Sets how much more a pair in contact weighs than a listed pair out of contact when the
+    /// particles are split into thread ranges (default [`DEFAULT_CONTACT_WEIGHT`]; 0 balances
+    /// pairs plus particles only). Results do not depend on it.
+    pub fn set_contact_weight(&mut self, weight: f64) {
+        self.contact_weight = if weight.is_finite() {
+            weight.max(0.0)
+        } else {
+            0.0
+        };
+        self.partition = Partition::default();
     }
 
     /// The number of threads (= particle ranges) a step uses now: the current rayon pool's

@@ -4,6 +4,7 @@
 
 use super::System;
 use super::forces::{Ctx, Fixed, RangeMut, Report, pass_b};
+use super::stages::{Lap, ThreadTimes, thread_cpu};
 use crate::boundary::SimBox;
 use crate::contact::{ContactForce, ContactHistory, NormalForce, PlasticMemory, RollingResistance};
 use crate::detection::verlet::{BLOCK, Partition};
@@ -29,10 +30,17 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
         forces_first: bool,
         kick: bool,
     ) -> (u64, SegmentEnd) {
+        let mut clock = Lap::start();
         let n = self.p.len();
         let want = self.step_threads();
         if self.partition.ranges.is_empty() || self.partition.want != want {
-            self.partition = Partition::new(n, &self.list, want);
+            let contacts = if want > 1 && self.contact_weight > 0.0 {
+                self.contacts_per_block()
+            } else {
+                Vec::new()
+            };
+            self.partition = Partition::new(n, &self.list, want, &contacts, self.contact_weight);
+            self.stage_times.partition += clock.lap();
         }
         self.cross_buf.resize(self.partition.cross.len(), None);
         self.block_work.resize(n.div_ceil(BLOCK), 0.0);
@@ -86,6 +94,9 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             stop_after_drift: self.stop_after_drift,
             barrier: Barrier::new(nt),
             slots: (0..nt).map(|_| Mutex::new(Slot::default())).collect(),
+            times: (0..nt)
+                .map(|_| Mutex::new(ThreadTimes::default()))
+                .collect(),
         };
         let start = (self.time, self.step, self.wall_work);
         let out = if nt == 1 {
@@ -100,10 +111,43 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             })
         };
         let (done, end, (time, step, wall_work)) = out;
+        let times: Vec<ThreadTimes> = team
+            .times
+            .into_iter()
+            .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()))
+            .collect();
+        let own = times[0].total();
+        self.stage_times.add_threads(&times);
+        self.stage_times.team_start_join += (clock.lap() - own).max(0.0);
         self.time = time;
         self.step = step;
         self.wall_work = wall_work;
         (done, end)
+    }
+
+    /// The number of listed pairs in contact (overlapping now) per [`BLOCK`] of first
+    /// particles: the expensive pairs of pass B, which the partition weighs more.
+    fn contacts_per_block(&self) -> Vec<u32> {
+        use rayon::prelude::*;
+        let n = self.p.len();
+        let (pos, rad, l) = (&self.p.position, &self.p.radius, &self.list);
+        (0..n.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| {
+                let (q0, q1) = (
+                    l.row_start[b * BLOCK] as usize,
+                    l.row_start[((b + 1) * BLOCK).min(n)] as usize,
+                );
+                (q0..q1)
+                    .filter(|&q| {
+                        let (i, j) = (l.i[q] as usize, l.j[q] as usize);
+                        let d = pos[i] - pos[j] - self.shifts[l.shift[q] as usize];
+                        let rs = rad[i] + rad[j];
+                        d.norm_squared() < rs * rs
+                    })
+                    .count() as u32
+            })
+            .collect()
     }
 
     /// One drift (first half kick and drift of every particle, walls to their prescribed
@@ -213,6 +257,8 @@ struct Team<'a, N, R> {
     stop_after_drift: bool,
     barrier: Barrier,
     slots: Vec<Mutex<Slot>>,
+    /// Each thread's stage clocks, stored when its step loop returns.
+    times: Vec<Mutex<ThreadTimes>>,
 }
 
 /// Time, step count and wall work carried through a segment.
@@ -231,12 +277,30 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
     fn body(
         &self,
         t: usize,
-        (mut time, mut step, mut wall_work): Clock,
+        start: Clock,
         steps: u64,
         forces_first: bool,
     ) -> (u64, SegmentEnd, Clock) {
+        let mut tt = ThreadTimes::default();
+        let c0 = thread_cpu();
+        let out = self.step_loop(t, start, steps, forces_first, &mut tt);
+        tt.loop_cpu = thread_cpu() - c0;
+        *self.times[t].lock().unwrap_or_else(|e| e.into_inner()) = tt;
+        out
+    }
+
+    /// The step loop of [`Self::body`], adding its stage times to `tt`.
+    fn step_loop(
+        &self,
+        t: usize,
+        (mut time, mut step, mut wall_work): Clock,
+        steps: u64,
+        forces_first: bool,
+        tt: &mut ThreadTimes,
+    ) -> (u64, SegmentEnd, Clock) {
         // a panic here must not leave the other threads waiting at a barrier
         let _guard = PoisonOnPanic(&self.barrier);
+        let mut clock = Lap::start();
         let nt = self.slots.len();
         let mut done = 0u64;
         let mut pending = forces_first;
@@ -263,6 +327,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                 time = t_new;
                 step += 1;
                 done += 1;
+                tt.drift += clock.lap();
                 self.barrier.wait();
                 let (mut gmd2, mut gbad) = (0.0f64, (u64::MAX, 0usize));
                 for u in 0..nt {
@@ -270,6 +335,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                     gmd2 = gmd2.max(s.md2);
                     gbad = gbad.min(s.bad);
                 }
+                tt.wait_drift += clock.lap();
                 if gbad.0 != u64::MAX {
                     return (
                         done,
@@ -297,10 +363,15 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                 .extend(self.fixed.meshes.iter().map(|m| m.motion.at(time)));
             // SAFETY: pass A, see `Team`; barrier below.
             let rep_a = unsafe { self.pass_a(t, &walls) };
+            tt.pass_a += clock.lap();
             self.barrier.wait();
+            tt.wait_a += clock.lap();
+            let cb = thread_cpu();
             // SAFETY: pass B, see `Team`; barrier below.
             let rep_b = unsafe { self.pass_b(t, &walls) };
             self.slot(t).report = Report::merge(rep_a, rep_b);
+            tt.pass_b += clock.lap();
+            tt.pass_b_cpu += thread_cpu() - cb;
             self.barrier.wait();
             let mut report = Report::NONE;
             for u in 0..nt {
@@ -311,6 +382,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                 let w = unsafe { self.block_work.all() };
                 wall_work += w.iter().sum::<f64>() * self.fixed.dt;
             }
+            tt.wait_b += clock.lap();
             if report.any() {
                 return (done, SegmentEnd::Forces(report), (time, step, wall_work));
             }
