@@ -18,7 +18,8 @@
 //!    standard error `z = (p_a - p_b) / sqrt(se_a^2 + se_b^2)` (the reported standard errors:
 //!    correlation-robust, [`crate::robust`]; `|z|` with the model-based ones is kept beside it);
 //!    the parameter **agrees** when every pair has `|z| <= 1.96` (the two 95 % intervals are
-//!    consistent). The spread ratio
+//!    consistent); a pair with one replica on a bound of the parameter (no interval: its
+//!    data push past it) agrees when the other's interval reaches that bound. The spread ratio
 //!    `sum_i (p_i - p_w)^2 / se_i^2 / (N - 1)` (`p_w` the inverse-variance mean) says how the
 //!    across-replica scatter compares with the stated intervals (about 1 when they are honest).
 
@@ -43,10 +44,69 @@ pub struct ParamAgreement {
     pub max_abs_z: Option<f64>,
     /// The same with the model-based standard errors (independent errors), for comparison.
     pub max_abs_z_model: Option<f64>,
-    /// Every pair consistent at 95 % (`|z| <= 1.96`); `false` where a standard error is missing.
+    /// Every pair consistent at 95 %: `|z| <= 1.96` where both have standard errors; where
+    /// one replica ended on a bound of the parameter (its data push past it, so it has no
+    /// interval), the other's 95 % interval reaches that bound (both on the same bound
+    /// agree); `false` where an error is missing otherwise (undetermined).
     pub agrees: bool,
+    /// Pairs judged by the bound rule (one replica on a bound), with whether they agreed.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub bound_pairs: Vec<BoundPair>,
     /// Across-replica scatter over the stated errors (about 1 when they are honest).
     pub spread_ratio: Option<f64>,
+}
+
+/// One pair of replicas of which at least one ended on a bound of the parameter.
+#[derive(Debug, Clone, Serialize)]
+pub struct BoundPair {
+    /// The replicas (indices into the datasets).
+    pub replicas: [usize; 2],
+    /// Whether the pair is consistent (see [`ParamAgreement::agrees`]).
+    pub agrees: bool,
+}
+
+/// One replica's estimate of a parameter as the agreement needs it.
+#[derive(Debug, Clone, Copy)]
+pub struct Estimate {
+    /// The value (the bound itself where it ended on one).
+    pub value: f64,
+    /// Reported standard error (`None` on a bound or undetermined).
+    pub std_err: Option<f64>,
+    /// Model-based standard error.
+    pub std_err_model: Option<f64>,
+    /// 95 % interval.
+    pub ci95: Option<[f64; 2]>,
+    /// The bound it ended on.
+    pub at_bound: Option<crate::engine::Bound>,
+}
+
+impl Estimate {
+    /// The estimate of parameter `i` of a fit.
+    pub fn of(fit: &Fit, i: usize) -> Estimate {
+        let p = &fit.params[i];
+        Estimate {
+            value: p.value,
+            std_err: p.std_err,
+            std_err_model: p.std_err_model,
+            ci95: p.ci95,
+            at_bound: p.at_bound,
+        }
+    }
+}
+
+/// Whether a pair with `a` on a bound is consistent: `b` on the same bound, or `b`'s 95 %
+/// interval reaching `a`'s bound; `None` when `b` has neither (undetermined).
+fn bound_pair(a: &Estimate, b: &Estimate) -> Option<bool> {
+    use crate::engine::Bound;
+    let bound = a.at_bound?;
+    if let Some(other) = b.at_bound {
+        return Some(other == bound && (a.value - b.value).abs() <= 1e-9 * a.value.abs().max(1.0));
+    }
+    let [lo, hi] = b.ci95?;
+    Some(match bound {
+        Bound::Lower => lo <= a.value,
+        Bound::Upper => hi >= a.value,
+    })
 }
 
 /// The outcome of [`diagnose_replicas`].
@@ -145,19 +205,46 @@ fn max_z(values: &[f64], std_errs: &[Option<f64>]) -> (Option<f64>, bool) {
     (max_z, all_known)
 }
 
-/// Pairwise agreement of one parameter (see the module docs) with the reported standard
-/// errors `std_errs`; `model_errs` are the model-based ones, compared beside them.
-pub fn agreement(
-    name: &str,
-    values: &[f64],
-    std_errs: &[Option<f64>],
-    model_errs: &[Option<f64>],
-) -> ParamAgreement {
-    let n = values.len();
-    let (max_z, all_known) = max_z(values, std_errs);
+/// Pairwise agreement of one parameter (see the module docs and [`ParamAgreement::agrees`]).
+pub fn agreement(name: &str, est: &[Estimate]) -> ParamAgreement {
+    let n = est.len();
+    let values: Vec<f64> = est.iter().map(|e| e.value).collect();
+    let std_errs: Vec<Option<f64>> = est.iter().map(|e| e.std_err).collect();
+    let model_errs: Vec<Option<f64>> = est.iter().map(|e| e.std_err_model).collect();
+    let (max_z, _) = max_z(&values, &std_errs);
+    let mut all_consistent = n >= 2;
+    let mut bound_pairs = Vec::new();
+    for a in 0..n {
+        for b in a + 1..n {
+            let by_bound = if est[a].at_bound.is_some() {
+                Some(bound_pair(&est[a], &est[b]))
+            } else if est[b].at_bound.is_some() {
+                Some(bound_pair(&est[b], &est[a]))
+            } else {
+                None
+            };
+            let ok = match by_bound {
+                Some(r) => {
+                    let ok = r.unwrap_or(false);
+                    bound_pairs.push(BoundPair {
+                        replicas: [a, b],
+                        agrees: ok,
+                    });
+                    ok
+                }
+                None => match (std_errs[a], std_errs[b]) {
+                    (Some(sa), Some(sb)) if sa > 0.0 && sb > 0.0 => {
+                        (values[a] - values[b]).abs() / (sa * sa + sb * sb).sqrt() <= 1.96
+                    }
+                    _ => false,
+                },
+            };
+            all_consistent &= ok;
+        }
+    }
     let known: Vec<(f64, f64)> = values
         .iter()
-        .zip(std_errs)
+        .zip(&std_errs)
         .filter_map(|(&v, s)| s.filter(|s| *s > 0.0).map(|s| (v, s)))
         .collect();
     let spread_ratio = if known.len() >= 2 {
@@ -175,11 +262,16 @@ pub fn agreement(
     };
     ParamAgreement {
         name: name.to_string(),
-        values: values.to_vec(),
-        std_errs: std_errs.to_vec(),
-        agrees: all_known && n >= 2 && max_z.is_some_and(|z| z <= 1.96),
+        values,
+        std_errs,
+        agrees: all_consistent,
+        bound_pairs,
         max_abs_z: max_z,
-        max_abs_z_model: self::max_z(values, model_errs).0,
+        max_abs_z_model: self::max_z(
+            &est.iter().map(|e| e.value).collect::<Vec<_>>(),
+            &model_errs,
+        )
+        .0,
         spread_ratio,
     }
 }
@@ -242,10 +334,8 @@ pub fn diagnose_replicas(
         .iter()
         .enumerate()
         .map(|(i, p0)| {
-            let values: Vec<f64> = fits.iter().map(|f| f.params[i].value).collect();
-            let errs: Vec<Option<f64>> = fits.iter().map(|f| f.params[i].std_err).collect();
-            let model: Vec<Option<f64>> = fits.iter().map(|f| f.params[i].std_err_model).collect();
-            agreement(&p0.name, &values, &errs, &model)
+            let est: Vec<Estimate> = fits.iter().map(|f| Estimate::of(f, i)).collect();
+            agreement(&p0.name, &est)
         })
         .collect();
     let reproducible = by_some.is_empty() && agreement.iter().all(|a| a.agrees);
@@ -293,25 +383,75 @@ mod tests {
         );
     }
 
+    fn est(value: f64, se: Option<f64>, model: Option<f64>) -> Estimate {
+        Estimate {
+            value,
+            std_err: se,
+            std_err_model: model,
+            ci95: se.map(|s| [value - 1.96 * s, value + 1.96 * s]),
+            at_bound: None,
+        }
+    }
+
+    fn ests(values: &[f64], se: &[Option<f64>], model: &[Option<f64>]) -> Vec<Estimate> {
+        (0..values.len())
+            .map(|i| est(values[i], se[i], model[i]))
+            .collect()
+    }
+
     #[test]
     fn agreement_is_pairwise_at_95_percent() {
         // 1.0 +- 0.1 and 1.2 +- 0.1: z = 0.2 / 0.141 = 1.41 -> agree.
         let a = agreement(
             "beta",
-            &[1.0, 1.2],
-            &[Some(0.1), Some(0.1)],
-            &[Some(0.05); 2],
+            &ests(&[1.0, 1.2], &[Some(0.1), Some(0.1)], &[Some(0.05); 2]),
         );
         assert!(a.agrees && (a.max_abs_z.unwrap() - 0.2 / 0.02f64.sqrt()).abs() < 1e-12);
         // A third far off: z = 0.5 / 0.141 = 3.5 -> not.
-        let b = agreement("beta", &[1.0, 1.2, 1.5], &[Some(0.1); 3], &[None; 3]);
+        let b = agreement("beta", &ests(&[1.0, 1.2, 1.5], &[Some(0.1); 3], &[None; 3]));
         assert!(!b.agrees && b.max_abs_z.unwrap() > 3.0);
         // Spread ratio: values 1.0, 1.2 with errors 0.1: mean 1.1, (1 + 1) / 1 = 2.
         assert!((a.spread_ratio.unwrap() - 2.0).abs() < 1e-12);
-        // A missing error cannot agree.
-        assert!(!agreement("k_D", &[1.0, 1.0], &[Some(0.1), None], &[None; 2]).agrees);
+        // A missing error (undetermined, not on a bound) cannot agree.
+        assert!(!agreement("k_D", &ests(&[1.0, 1.0], &[Some(0.1), None], &[None; 2])).agrees);
         // The model-based errors give their own |z|: 0.2 / sqrt(2 * 0.05^2) = 2.83.
         assert!((a.max_abs_z_model.unwrap() - 0.2 / 0.005f64.sqrt()).abs() < 1e-12);
         assert!(b.max_abs_z_model.is_none());
+    }
+
+    #[test]
+    fn a_replica_on_a_bound_agrees_when_the_other_interval_reaches_it() {
+        use crate::engine::Bound;
+        let on_lower = Estimate {
+            value: 0.01,
+            std_err: None,
+            std_err_model: None,
+            ci95: None,
+            at_bound: Some(Bound::Lower),
+        };
+        // the other replica's interval reaches down past the bound: consistent
+        let wide = Estimate {
+            ci95: Some([0.005, 30.0]),
+            ..est(4.0, Some(13.5), None)
+        };
+        let a = agreement("p_0", &[wide, on_lower]);
+        assert!(
+            a.agrees && a.bound_pairs.len() == 1 && a.bound_pairs[0].agrees,
+            "{a:?}"
+        );
+        // an interval that stays well above it: the data of the two disagree
+        let narrow = Estimate {
+            ci95: Some([3.0, 5.0]),
+            ..est(4.0, Some(0.5), None)
+        };
+        assert!(!agreement("p_0", &[on_lower, narrow]).agrees);
+        // both on the same bound agree; on opposite bounds they do not
+        assert!(agreement("p_0", &[on_lower, on_lower]).agrees);
+        let on_upper = Estimate {
+            value: 1e6,
+            at_bound: Some(Bound::Upper),
+            ..on_lower
+        };
+        assert!(!agreement("p_0", &[on_lower, on_upper]).agrees);
     }
 }

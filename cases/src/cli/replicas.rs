@@ -387,13 +387,30 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
             row.push(match (s, model) {
                 (Some(s), Some(m)) => format!("{v:.4} +- {s:.4} (model-based {m:.4})"),
                 (Some(s), None) => format!("{v:.4} +- {s:.4}"),
-                (None, _) => format!("{v:.4} (no error)"),
+                (None, _) => match r
+                    .fits
+                    .get(k)
+                    .and_then(|f| f.params.get(i))
+                    .and_then(|p| p.at_bound)
+                {
+                    Some(fitting::engine::Bound::Lower) => format!("{v:.4} (at its lower bound)"),
+                    Some(fitting::engine::Bound::Upper) => format!("{v:.4} (at its upper bound)"),
+                    None => format!("{v:.4} (no error)"),
+                },
             });
         }
         row.push(opt(a.max_abs_z));
         row.push(opt(a.max_abs_z_model));
         row.push(opt(a.spread_ratio));
-        row.push(if a.agrees { "yes" } else { "no" }.into());
+        row.push(
+            match (a.agrees, a.bound_pairs.is_empty()) {
+                (true, true) => "yes",
+                (true, false) => "yes (bound: the other interval reaches it)",
+                (false, true) => "no",
+                (false, false) => "no (bound)",
+            }
+            .into(),
+        );
         rows.push(row);
     }
     rows.push({
