@@ -6,7 +6,6 @@ use crate::boundary::SimBox;
 use crate::contact::{
     ContactLaw, NormalForce, NormalModel, PlasticMemory, RollingModel, RollingResistance,
 };
-use crate::detection::grid::Grid;
 use crate::detection::verlet::{self, PairList, Partition};
 use crate::error::{DemError, Result, invalid};
 use crate::integrate::{DEFAULT_RAYLEIGH_FRACTION, rayleigh_time};
@@ -377,21 +376,7 @@ impl<N: NormalForce, R: RollingResistance> SystemBuilder<N, R> {
             }
         };
         let skin = self.skin.unwrap_or(0.5 * r_min);
-        if !(skin.is_finite() && skin > 0.0) {
-            return Err(invalid("skin", skin, "finite, > 0 m"));
-        }
-        let grid = Grid::new(&self.sbox, &p.radius, skin);
-        let cutoff = grid.max_cutoff(skin);
-        for ax in 0..3 {
-            let l = self.sbox.hi[ax] - self.sbox.lo[ax];
-            if self.sbox.periodic[ax] && l < 2.0 * cutoff {
-                return Err(DemError::BoxTooSmall {
-                    axis: ax,
-                    length: l,
-                    cutoff,
-                });
-            }
-        }
+        let grid = super::neighbours::checked_grid(&self.sbox, &p.radius, skin)?;
         let plastic = self.law.normal.keeps_memory();
         let np = self.planes.len();
         let mut sys = System {

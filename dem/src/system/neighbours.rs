@@ -4,10 +4,33 @@
 use super::System;
 use super::remove::plane_rows;
 use super::stages::Lap;
+use crate::boundary::SimBox;
 use crate::contact::{NormalForce, RollingResistance};
 use crate::detection::grid::Grid;
 use crate::detection::verlet::{self, Partition};
 use crate::error::{DemError, Result, invalid};
+
+/// The cell grid for `skin`, refused when the skin is not finite and positive or the
+/// cut-off `2 R_max + skin` exceeds half of a periodic length (a sphere would meet its own
+/// image twice).
+pub(super) fn checked_grid(sbox: &SimBox, radius: &[f64], skin: f64) -> Result<Grid> {
+    if !(skin.is_finite() && skin > 0.0) {
+        return Err(invalid("skin", skin, "finite, > 0 m"));
+    }
+    let grid = Grid::new(sbox, radius, skin);
+    let cutoff = grid.max_cutoff(skin);
+    for ax in 0..3 {
+        let l = sbox.hi[ax] - sbox.lo[ax];
+        if sbox.periodic[ax] && l < 2.0 * cutoff {
+            return Err(DemError::BoxTooSmall {
+                axis: ax,
+                length: l,
+                cutoff,
+            });
+        }
+    }
+    Ok(grid)
+}
 
 impl<N: NormalForce, R: RollingResistance> System<N, R> {
     /// Sets the Verlet skin [m] (finite, > 0, and the cut-off `2 R_max + skin` at most half
@@ -16,21 +39,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
     /// the summation order of later steps, depends on the skin, so results do too (at the
     /// last bits); they stay bitwise independent of the thread count.
     pub fn set_skin(&mut self, skin: f64) -> Result<()> {
-        if !(skin.is_finite() && skin > 0.0) {
-            return Err(invalid("skin", skin, "finite, > 0 m"));
-        }
-        let grid = Grid::new(&self.sbox, &self.p.radius, skin);
-        let cutoff = grid.max_cutoff(skin);
-        for ax in 0..3 {
-            let l = self.sbox.hi[ax] - self.sbox.lo[ax];
-            if self.sbox.periodic[ax] && l < 2.0 * cutoff {
-                return Err(DemError::BoxTooSmall {
-                    axis: ax,
-                    length: l,
-                    cutoff,
-                });
-            }
-        }
+        let grid = checked_grid(&self.sbox, &self.p.radius, skin)?;
         self.params.skin = skin;
         self.grid = grid;
         self.rebuild();
