@@ -539,7 +539,7 @@ pub fn add_overburden(
 }
 
 /// The bins of the layer the concentration columns use (base to surface, `conv.bins`).
-fn layer_bins(conv: &super::Conversion, opts: &super::DatasetOptions) -> ProfileSpec {
+pub(crate) fn layer_bins(conv: &super::Conversion, opts: &super::DatasetOptions) -> ProfileSpec {
     let mut spec = ProfileSpec::new(
         opts.axis,
         conv.geometry.base,

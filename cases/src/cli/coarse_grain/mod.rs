@@ -11,7 +11,7 @@ use crate::dataset::{DatasetOptions, ErrorMethod, dataset_from_snapshots, direct
 use crate::fsutil;
 use anyhow::Context;
 use clap::Args;
-use dem::fields::{Axis, Kernel, ProfileSpec, Snapshot};
+use dem::fields::{Axis, Kernel, Snapshot};
 use dem::io::dump::{ImportOptions, ReadOptions, read_series_with};
 use std::path::PathBuf;
 
@@ -396,22 +396,15 @@ pub fn run_with(args: CoarseGrainArgs, print: bool) -> anyhow::Result<serde_json
         None => false,
     };
     let forces = if frames.iter().any(|f| f.force.is_some()) {
-        let mut spec = ProfileSpec::new(
-            args.axis,
-            conv.geometry.base,
-            conv.geometry.base + conv.geometry.height,
-            conv.bins,
-        );
-        spec.flow_axis = args.flow_axis;
+        let mut spec = crate::dataset::stress::layer_bins(&conv, &opts);
         spec.kernel = kernel;
         let path = args.out.join("forces.csv");
-        let small: Vec<u32> = args.small_type.iter().map(|t| t - 1).collect();
         dump_import::write_forces_csv(
             &path,
             &frames,
             &snaps,
             &spec,
-            &small,
+            &opts.small_species,
             conv.geometry.base,
             args.t0,
         )?;
