@@ -185,24 +185,22 @@ pub fn consensus(selections: &[Vec<String>]) -> (Vec<String>, Vec<(String, usize
     (all, some)
 }
 
-/// The largest pairwise `|z|` of `values` with standard errors `std_errs`, and whether every
-/// pair had both errors.
-fn max_z(values: &[f64], std_errs: &[Option<f64>]) -> (Option<f64>, bool) {
-    let n = values.len();
-    let mut max_z: Option<f64> = None;
-    let mut all_known = true;
-    for a in 0..n {
-        for b in a + 1..n {
-            match (std_errs[a], std_errs[b]) {
-                (Some(sa), Some(sb)) if sa > 0.0 && sb > 0.0 => {
-                    let z = (values[a] - values[b]).abs() / (sa * sa + sb * sb).sqrt();
-                    max_z = Some(max_z.map_or(z, |m: f64| m.max(z)));
-                }
-                _ => all_known = false,
-            }
+/// `|z|` of replicas `a` and `b`, where both have standard errors.
+fn pair_z(values: &[f64], std_errs: &[Option<f64>], a: usize, b: usize) -> Option<f64> {
+    match (std_errs[a], std_errs[b]) {
+        (Some(sa), Some(sb)) if sa > 0.0 && sb > 0.0 => {
+            Some((values[a] - values[b]).abs() / (sa * sa + sb * sb).sqrt())
         }
+        _ => None,
     }
-    (max_z, all_known)
+}
+
+/// The largest pairwise `|z|` of `values` with standard errors `std_errs`.
+fn max_z(values: &[f64], std_errs: &[Option<f64>]) -> Option<f64> {
+    let n = values.len();
+    (0..n)
+        .flat_map(|a| (a + 1..n).filter_map(move |b| pair_z(values, std_errs, a, b)))
+        .reduce(f64::max)
 }
 
 /// Pairwise agreement of one parameter (see the module docs and [`ParamAgreement::agrees`]).
@@ -211,7 +209,6 @@ pub fn agreement(name: &str, est: &[Estimate]) -> ParamAgreement {
     let values: Vec<f64> = est.iter().map(|e| e.value).collect();
     let std_errs: Vec<Option<f64>> = est.iter().map(|e| e.std_err).collect();
     let model_errs: Vec<Option<f64>> = est.iter().map(|e| e.std_err_model).collect();
-    let (max_z, _) = max_z(&values, &std_errs);
     let mut all_consistent = n >= 2;
     let mut bound_pairs = Vec::new();
     for a in 0..n {
@@ -232,12 +229,7 @@ pub fn agreement(name: &str, est: &[Estimate]) -> ParamAgreement {
                     });
                     ok
                 }
-                None => match (std_errs[a], std_errs[b]) {
-                    (Some(sa), Some(sb)) if sa > 0.0 && sb > 0.0 => {
-                        (values[a] - values[b]).abs() / (sa * sa + sb * sb).sqrt() <= 1.96
-                    }
-                    _ => false,
-                },
+                None => pair_z(&values, &std_errs, a, b).is_some_and(|z| z <= 1.96),
             };
             all_consistent &= ok;
         }
@@ -262,16 +254,12 @@ pub fn agreement(name: &str, est: &[Estimate]) -> ParamAgreement {
     };
     ParamAgreement {
         name: name.to_string(),
+        max_abs_z: max_z(&values, &std_errs),
+        max_abs_z_model: max_z(&values, &model_errs),
         values,
         std_errs,
         agrees: all_consistent,
         bound_pairs,
-        max_abs_z: max_z,
-        max_abs_z_model: self::max_z(
-            &est.iter().map(|e| e.value).collect::<Vec<_>>(),
-            &model_errs,
-        )
-        .0,
         spread_ratio,
     }
 }
