@@ -17,6 +17,7 @@ pub mod periodic_fit;
 pub mod record;
 pub mod sweep;
 pub mod tune;
+pub mod width;
 
 pub use analyse::Summary;
 pub use case::{FINITE_CHUTE_TOML, FiniteChuteCase, parse_case};
