@@ -133,6 +133,30 @@ impl Profiles {
         varies(&self.gamma_dot_t) || self.temperature_t.as_deref().is_some_and(varies)
     }
 
+    /// The profiles at `times`, time `k` carrying the values, errors and flow of measured time
+    /// `from[k]` (an index into [`Profiles::times`]); the time means stay those of the data.
+    pub fn at_times(&self, times: Vec<f64>, from: &[usize]) -> Profiles {
+        let grid = |g: &[Vec<f64>]| from.iter().map(|&i| g[i].clone()).collect::<Vec<_>>();
+        Profiles {
+            times,
+            y: self.y.clone(),
+            c: grid(&self.c),
+            c_err: grid(&self.c_err),
+            gamma_dot: self.gamma_dot.clone(),
+            temperature: self.temperature.clone(),
+            vx: self.vx.clone(),
+            row: from.iter().map(|&i| self.row[i].clone()).collect(),
+            gamma_dot_t: grid(&self.gamma_dot_t),
+            temperature_t: self.temperature_t.as_deref().map(grid),
+            boundary: self.boundary.clone(),
+            extra: self
+                .extra
+                .iter()
+                .map(|(k, v)| (k.clone(), grid(v)))
+                .collect(),
+        }
+    }
+
     /// The same profiles restricted to the bins `keep` (ascending): what a fit that leaves
     /// some bins out compares with. Bin centres keep their heights.
     pub fn select_bins(&self, keep: &[usize]) -> Profiles {

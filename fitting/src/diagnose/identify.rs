@@ -74,26 +74,8 @@ fn refined_design(profiles: &Profiles) -> Profiles {
         }
         times.push((t[i], i));
     }
-    let src: Vec<usize> = times.iter().map(|p| p.1).collect();
-    let grid = |g: &[Vec<f64>]| src.iter().map(|&i| g[i].clone()).collect::<Vec<_>>();
-    Profiles {
-        times: times.iter().map(|p| p.0).collect(),
-        y: profiles.y.clone(),
-        c: grid(&profiles.c),
-        c_err: grid(&profiles.c_err),
-        gamma_dot: profiles.gamma_dot.clone(),
-        temperature: profiles.temperature.clone(),
-        vx: profiles.vx.clone(),
-        row: src.iter().map(|&i| profiles.row[i].clone()).collect(),
-        gamma_dot_t: grid(&profiles.gamma_dot_t),
-        temperature_t: profiles.temperature_t.as_deref().map(grid),
-        boundary: profiles.boundary.clone(),
-        extra: profiles
-            .extra
-            .iter()
-            .map(|(k, v)| (k.clone(), grid(v)))
-            .collect(),
-    }
+    let from: Vec<usize> = times.iter().map(|p| p.1).collect();
+    profiles.at_times(times.iter().map(|p| p.0).collect(), &from)
 }
 
 /// Why the candidate is refused (`None`: identified). `n_old` is the number of parameters
