@@ -97,6 +97,12 @@ pub struct EngineOptions {
     /// then also gets the correlation-robust covariance of [`crate::robust`], and reports the
     /// covariance of [`Covariance`] (default `None`: values without a grid, model-based only).
     pub grid_bins: Option<usize>,
+    /// A realisation of the measurement noise alone on the fitted values, in units of their
+    /// stated errors and in their order (for example the difference of two realisations of
+    /// the same case, scaled to unit variance): with a grid the fit also gets the sandwich
+    /// of this noise ([`RawFit::cov_noise_u`]), a covariance that holds no misfit. Default
+    /// `None`.
+    pub noise: Option<std::sync::Arc<Vec<f64>>>,
 }
 
 impl Default for EngineOptions {
@@ -110,6 +116,7 @@ impl Default for EngineOptions {
             refine_chi2_tol: 1e-3,
             stages: Stages::All,
             grid_bins: None,
+            noise: None,
         }
     }
 }
@@ -163,6 +170,9 @@ pub struct RawFit {
     pub cov_robust_u: Option<Vec<Vec<f64>>>,
     /// Its bandwidths.
     pub bandwidths: Option<crate::robust::Bandwidths>,
+    /// The sandwich of [`EngineOptions::noise`] in place of the residuals (with a grid, free
+    /// parameters and a noise of the values' length), with its bandwidths.
+    pub cov_noise_u: Option<(Vec<Vec<f64>>, crate::robust::Bandwidths)>,
     /// Which covariance [`RawFit::cov_u`] is.
     pub covariance: Covariance,
     /// The factor `s = max(1, chi^2_red)` applied to `(J^T J)^{-1}`: with trusted `c_err` and an
@@ -527,6 +537,7 @@ pub fn fit<F: Forward>(
     let mut predicted_decrease = 0.0;
     let mut cov_robust_u = None;
     let mut bandwidths = None;
+    let mut cov_noise_u = None;
     if !free.is_empty() {
         let jac = res
             .jacobian_from(&u, &residuals)
@@ -554,18 +565,28 @@ pub fn fit<F: Forward>(
                 cov_u[i][j] = cov_scale * inv[a_][b_];
             }
         }
-        if let Some((rob, bw)) = opts
-            .grid_bins
-            .and_then(|nb| crate::robust::sandwich(&jac, &residuals, nb, &free, &inv, p))
-        {
+        // A covariance over the free parameters, embedded in the full p x p.
+        let embed = |rob: &Vec<Vec<f64>>| {
             let mut full = vec![vec![0.0; p]; p];
             for (a_, &i) in free.iter().enumerate() {
                 for (b_, &j) in free.iter().enumerate() {
                     full[i][j] = rob[a_][b_];
                 }
             }
-            cov_robust_u = Some(full);
+            full
+        };
+        if let Some((rob, bw)) = opts
+            .grid_bins
+            .and_then(|nb| crate::robust::sandwich(&jac, &residuals, nb, &free, &inv, p))
+        {
+            cov_robust_u = Some(embed(&rob));
             bandwidths = Some(bw);
+        }
+        if let (Some(nb), Some(e)) = (opts.grid_bins, opts.noise.as_ref())
+            && e.len() == residuals.len()
+            && let Some((rob, bw)) = crate::robust::sandwich(&jac, e, nb, &free, &inv, p)
+        {
+            cov_noise_u = Some((embed(&rob), bw));
         }
     }
     let cov_model_u = cov_u.clone();
@@ -591,6 +612,7 @@ pub fn fit<F: Forward>(
         cov_model_u,
         cov_robust_u,
         bandwidths,
+        cov_noise_u,
         covariance,
         cov_scale,
         evaluations,

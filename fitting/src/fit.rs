@@ -54,6 +54,44 @@ pub struct FitOptions {
     pub measurement: Measurement,
     /// Told of every model evaluation and, in a diagnosis, of each refitted candidate.
     pub progress: crate::progress::Progress,
+    /// A realisation of the measurement noise alone on the dataset's grid (a replica
+    /// diagnosis sets it from the other realisations): the evidence of a candidate then
+    /// measures the correlation of the noise, not of the misfit ([`crate::evidence`]).
+    pub noise: Option<std::sync::Arc<NoiseGrid>>,
+}
+
+/// A realisation of the measurement noise alone, `z[time][bin]` in units of the stated
+/// errors, on the grid of a dataset's profiles (`times` those of the profiles, `z[0]` the
+/// initial profile's, unused).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseGrid {
+    /// The profile times (s).
+    pub times: Vec<f64>,
+    /// The standardised noise `[time][bin]`.
+    pub z: Vec<Vec<f64>>,
+}
+
+impl NoiseGrid {
+    /// The noise on the fitted values of `profiles` (the rows after the initial one, the bins
+    /// `observe`, flattened `[time][bin]`), or `None` where the profiles are not on this grid
+    /// (other times, as a fit on a subset of the times has, or other bins).
+    pub fn on(&self, profiles: &Profiles, observe: &[usize]) -> Option<Vec<f64>> {
+        let same_times = self.times.len() == profiles.times.len()
+            && self
+                .times
+                .iter()
+                .zip(&profiles.times)
+                .all(|(a, b)| (a - b).abs() <= 1e-9 * a.abs().max(1.0));
+        if !same_times || self.z.iter().any(|row| row.len() != profiles.n_bins()) {
+            return None;
+        }
+        Some(
+            self.z[1..]
+                .iter()
+                .flat_map(|row| observe.iter().map(move |&b| row[b]))
+                .collect(),
+        )
+    }
 }
 
 impl Default for FitOptions {
@@ -71,6 +109,7 @@ impl Default for FitOptions {
             engine: EngineOptions::default(),
             measurement: Measurement::default(),
             progress: crate::progress::Progress::default(),
+            noise: None,
         }
     }
 }
@@ -263,6 +302,16 @@ pub struct Fit {
     /// Covariance in optimiser coordinates.
     #[serde(skip)]
     pub cov_u: Vec<Vec<f64>>,
+    /// The model-based covariance in optimiser coordinates, `cov_scale (J^T J)^{-1}`.
+    #[serde(skip)]
+    pub cov_model_u: Vec<Vec<f64>>,
+    /// The robust (sandwich) covariance in optimiser coordinates, where computed.
+    #[serde(skip)]
+    pub cov_robust_u: Option<Vec<Vec<f64>>>,
+    /// The sandwich of the noise alone ([`FitOptions::noise`]) and its bandwidths, where
+    /// given.
+    #[serde(skip)]
+    pub cov_noise_u: Option<(Vec<Vec<f64>>, crate::robust::Bandwidths)>,
     /// The measurement model the fit used (flow, boundary bins, layering).
     pub measurement: Measurement,
     /// The bins compared with the data (`model` holds these, in order).
@@ -468,6 +517,11 @@ pub fn fit_with_starts(
     // The values are profiles of the observed bins: the robust covariance knows the grid.
     let engine_opts = EngineOptions {
         grid_bins: Some(view.n_bins()),
+        noise: opts
+            .noise
+            .as_ref()
+            .and_then(|g| g.on(profiles, &forward.observe))
+            .map(std::sync::Arc::new),
         ..opts.engine.clone()
     };
     let raw = engine::fit(
@@ -589,6 +643,9 @@ fn summarise(
         converged: raw.converged,
         model: model_c,
         cov_u: raw.cov_u.clone(),
+        cov_model_u: raw.cov_model_u.clone(),
+        cov_robust_u: raw.cov_robust_u.clone(),
+        cov_noise_u: raw.cov_noise_u.clone(),
         measurement: Measurement::default(),
         observed_bins: (0..profiles.n_bins()).collect(),
         fitted_model: model.clone(),

@@ -15,7 +15,8 @@
 //!   together: the effects selected by all, those selected by some, and whether the
 //!   consensus model's parameters agree across the replicas within their intervals.
 //! - [`residuals`], [`stats`]: systematic regions in words, runs tests, correlations;
-//!   [`robust`]: the parameter covariance that holds for residuals correlated in time and depth.
+//!   [`robust`]: the parameter covariance that holds for residuals correlated in time and depth;
+//!   [`evidence`]: the likelihood ratio and delta AIC of an added term scaled for that correlation.
 //! - [`engine`], [`lm`], [`problem`]: the multi-start bounded Levenberg-Marquardt (an argmin
 //!   `Solver`) behind the fits, independent of the physics ([`problem::Forward`]);
 //!   [`simplex`]: its derivative-free mode (argmin's Nelder-Mead on a box transform, with
@@ -41,6 +42,7 @@ pub mod diagnose;
 pub mod diagnose_guard;
 pub mod discover;
 pub mod engine;
+pub mod evidence;
 pub mod export;
 pub mod fit;
 mod linalg;

@@ -23,7 +23,7 @@
 //!    `sum_i (p_i - p_w)^2 / se_i^2 / (N - 1)` (`p_w` the inverse-variance mean) says how the
 //!    across-replica scatter compares with the stated intervals (about 1 when they are honest).
 
-use crate::data::Dataset;
+use crate::data::{Dataset, Profiles};
 use crate::diagnose::{AutoDiagnosis, DiagnoseOptions, diagnose_auto};
 use crate::engine::Starts;
 use crate::fit::{Fit, FitError, effect_list, fit_with_starts};
@@ -264,6 +264,54 @@ pub fn agreement(name: &str, est: &[Estimate]) -> ParamAgreement {
     }
 }
 
+/// The standardised noise of realisation `i` against the mean of the others,
+/// `z = (c_i - mean_j c_j) / sqrt(e_i^2 + sum_j e_j^2 / (N - 1)^2)` at every time and bin
+/// (`e` the stated errors): what the values of `i` scatter by, without any misfit of a model.
+/// `None` where the realisations are not on one grid (the same times and bins) or there is
+/// only one.
+pub fn noise_against_others(all: &[Profiles], i: usize) -> Option<crate::fit::NoiseGrid> {
+    let me = all.get(i)?;
+    let others: Vec<&Profiles> = all
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| j != i)
+        .map(|(_, p)| p)
+        .collect();
+    let same_grid = |p: &Profiles| {
+        p.times.len() == me.times.len()
+            && p.n_bins() == me.n_bins()
+            && p.times
+                .iter()
+                .zip(&me.times)
+                .all(|(a, b)| (a - b).abs() <= 1e-9 * a.abs().max(1.0))
+    };
+    if others.is_empty() || !others.iter().all(|p| same_grid(p)) {
+        return None;
+    }
+    let m = others.len() as f64;
+    let z = (0..me.times.len())
+        .map(|t| {
+            (0..me.n_bins())
+                .map(|b| {
+                    let mean = others.iter().map(|p| p.c[t][b]).sum::<f64>() / m;
+                    let var_mean =
+                        others.iter().map(|p| p.c_err[t][b].powi(2)).sum::<f64>() / (m * m);
+                    let sd = (me.c_err[t][b].powi(2) + var_mean).sqrt();
+                    if sd > 0.0 && sd.is_finite() {
+                        (me.c[t][b] - mean) / sd
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    Some(crate::fit::NoiseGrid {
+        times: me.times.clone(),
+        z,
+    })
+}
+
 /// Diagnoses independent realisations of one case together (see the module docs). Needs at
 /// least two datasets.
 pub fn diagnose_replicas(
@@ -277,9 +325,20 @@ pub fn diagnose_replicas(
             datasets.len()
         )));
     }
+    // Each realisation's diagnosis is given the noise of its record against the others
+    // (crate::evidence: the scaled evidence then measures the noise's correlation alone).
+    let profiles: Vec<Profiles> = datasets
+        .iter()
+        .map(|d| d.profiles())
+        .collect::<Result<_, _>>()?;
     let runs: Vec<AutoDiagnosis> = datasets
         .iter()
-        .map(|d| diagnose_auto(d, model, opts))
+        .enumerate()
+        .map(|(i, d)| {
+            let mut o = opts.clone();
+            o.fit.noise = noise_against_others(&profiles, i).map(std::sync::Arc::new);
+            diagnose_auto(d, model, &o)
+        })
         .collect::<Result<_, _>>()?;
     let selections: Vec<Vec<String>> = runs.iter().map(selected).collect();
     let (by_all, by_some) = consensus(&selections);

@@ -51,9 +51,37 @@ pub struct DiagnoseArgs {
     /// the consensus model's parameters agree across the realisations.
     #[arg(long = "replica", value_name = "DATASET")]
     pub replicas: Vec<PathBuf>,
+    /// The evidence a candidate is accepted by (both are reported): every value counted as
+    /// independent, or the likelihood ratio scaled by the variance inflation of correlated
+    /// values (docs/fitting.md, "Evidence with correlated residuals"); `auto` scales where
+    /// the correlation is measured on the noise alone (with `--replica`: each realisation
+    /// against the others) and counts independent otherwise.
+    #[arg(long, value_enum, default_value_t = EvidenceArg::Auto)]
+    pub evidence: EvidenceArg,
     /// How the model meets the measurement (the start of the diagnosis).
     #[command(flatten)]
     pub measurement: super::fit::MeasurementArgs,
+}
+
+/// `--evidence`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EvidenceArg {
+    /// Scaled where the noise alone is known (replicas), else independent.
+    Auto,
+    /// Every value counted as independent with its stated error.
+    Independent,
+    /// The likelihood ratio divided by the variance inflation of correlated residuals.
+    Scaled,
+}
+
+impl From<EvidenceArg> for fitting::evidence::EvidenceRule {
+    fn from(a: EvidenceArg) -> Self {
+        match a {
+            EvidenceArg::Auto => fitting::evidence::EvidenceRule::Auto,
+            EvidenceArg::Independent => fitting::evidence::EvidenceRule::Independent,
+            EvidenceArg::Scaled => fitting::evidence::EvidenceRule::Scaled,
+        }
+    }
 }
 
 /// Runs `segflow diagnose`.
@@ -62,6 +90,7 @@ pub fn run(args: DiagnoseArgs) -> anyhow::Result<()> {
     let mut opts = DiagnoseOptions {
         library: args.measurement.library(),
         refuse_unidentified: true,
+        evidence: args.evidence.into(),
         ..DiagnoseOptions::default()
     };
     opts.fit.measurement = args.measurement.measurement();
@@ -227,11 +256,16 @@ fn diagnosis_report(ds: &Dataset, d: &Diagnosis) -> String {
         d.base.min_c,
         d.base.max_c
     ));
-    out.push_str("\ncandidate effects (best first; accepted: delta AIC <= -10 and p < 0.001 where defined)\n");
+    out.push_str(&format!(
+        "\ncandidate effects (best first; accepted: delta AIC <= -10 and p < 0.001 where defined; \
+         evidence: {})\n",
+        d.evidence.as_str()
+    ));
     let mut rows = vec![vec![
         "effect".to_string(),
         "delta AIC".into(),
         "LR p".into(),
+        "the other evidence: delta AIC (LR / s)".into(),
         "chi2_red".into(),
         "RMSE".into(),
         "accepted".into(),
@@ -255,6 +289,15 @@ fn diagnosis_report(ds: &Dataset, d: &Diagnosis) -> String {
             c.p_value
                 .map(|p| format!("{p:.2e}"))
                 .unwrap_or_else(|| "-".into()),
+            {
+                // The evidence the rule did not use: scaled beside independent, and back.
+                let other = if c.scaled {
+                    c.delta_aic_independent
+                } else {
+                    c.delta_aic_scaled
+                };
+                format!("{other:.1} (/ {:.2})", c.lr_scale)
+            },
             format!("{:.4}", c.fit.chi2_red),
             format!("{:.5}", c.fit.rmse),
             if c.accepted {

@@ -163,6 +163,8 @@ pub struct DiagnoseOptions {
     /// Refuse a candidate whose parameters are not identified against the model's terms
     /// ([`identify`]: structurally, on any sampling of the times). Default `true`.
     pub refuse_unidentified: bool,
+    /// The evidence a candidate is accepted by ([`crate::evidence`]); both are reported.
+    pub evidence: crate::evidence::EvidenceRule,
 }
 
 impl Default for DiagnoseOptions {
@@ -175,6 +177,7 @@ impl Default for DiagnoseOptions {
             indistinguishable_aic: 2.0,
             adequate_chi2_red: 1.5,
             refuse_unidentified: true,
+            evidence: crate::evidence::EvidenceRule::Auto,
         }
     }
 }
@@ -186,12 +189,26 @@ pub struct Candidate {
     pub effect: String,
     /// One-line physical explanation.
     pub explanation: String,
-    /// `AIC(model + effect) - AIC(model)`.
+    /// `AIC(model + effect) - AIC(model)` by the options' evidence rule
+    /// ([`DiagnoseOptions::evidence`]).
     pub delta_aic: f64,
-    /// Likelihood-ratio p-value (`None` where the candidate adds no parameter).
+    /// The same with every value counted as independent.
+    pub delta_aic_independent: f64,
+    /// The same scaled for correlated residuals ([`crate::evidence`]: the quasi-AIC
+    /// difference; equal to the independent one where the residuals pass as independent).
+    pub delta_aic_scaled: f64,
+    /// Likelihood-ratio p-value by the evidence rule (`None` where the candidate adds no
+    /// parameter).
     pub p_value: Option<f64>,
+    /// The p-value of the scaled ratio.
+    pub p_value_scaled: Option<f64>,
+    /// Whether the rule took the scaled evidence ([`crate::evidence::Evidence::scaled_by`]).
+    pub scaled: bool,
     /// `LR = chi^2(model) - chi^2(model + effect)`.
     pub lr: f64,
+    /// The variance inflation that divides `lr` ([`crate::evidence::Evidence::scale`], 1 for
+    /// independent residuals).
+    pub lr_scale: f64,
     /// Parameters added.
     pub df: usize,
     /// Whether the candidate meets the acceptance rule.
@@ -261,6 +278,8 @@ pub struct Diagnosis {
     pub suggested: Option<String>,
     /// The verdict in words.
     pub summary: String,
+    /// The evidence rule the candidates were accepted by.
+    pub evidence: crate::evidence::EvidenceRule,
 }
 
 impl Diagnosis {
@@ -283,6 +302,11 @@ impl Diagnosis {
                     "rmse": c.fit.rmse,
                     "aic": c.fit.aic,
                     "lr": c.lr,
+                    "lr_scale": c.lr_scale,
+                    "delta_aic_independent": c.delta_aic_independent,
+                    "delta_aic_scaled": c.delta_aic_scaled,
+                    "p_value_scaled": c.p_value_scaled,
+                    "scaled": c.scaled,
                     "df": c.df,
                     "accepted": c.accepted,
                     "explanation": c.explanation,
@@ -298,6 +322,7 @@ impl Diagnosis {
             "base": self.base.to_json(),
             "candidates": cands,
             "indistinguishable": self.indistinguishable,
+            "evidence": self.evidence,
             "distinguish": self.distinguish,
             "regions": self.residuals.regions,
             "verdict": self.verdict.as_str(),
@@ -473,8 +498,13 @@ pub fn diagnose_fitted(
                 effect: name.clone(),
                 explanation: explanation.clone(),
                 delta_aic: f64::NAN,
+                delta_aic_independent: f64::NAN,
+                delta_aic_scaled: f64::NAN,
                 p_value: None,
+                p_value_scaled: None,
+                scaled: false,
                 lr: f64::NAN,
+                lr_scale: 1.0,
                 df: 0,
                 accepted: false,
                 fit,
@@ -537,8 +567,13 @@ pub fn diagnose_fitted(
                 effect: name.clone(),
                 explanation: explanation.clone(),
                 delta_aic: f64::NAN,
+                delta_aic_independent: f64::NAN,
+                delta_aic_scaled: f64::NAN,
                 p_value: None,
+                p_value_scaled: None,
+                scaled: false,
                 lr: f64::NAN,
+                lr_scale: 1.0,
                 df: 0,
                 accepted: false,
                 fit,
@@ -636,6 +671,7 @@ pub fn diagnose_fitted(
         verdict,
         suggested,
         summary,
+        evidence: opts.evidence,
     })
 }
 
@@ -651,8 +687,19 @@ fn summarise(
     let mut s = match verdict {
         Verdict::Add => {
             let c = best.expect("add has a candidate");
+            let scaled = match (c.lr_scale > 1.0, c.scaled) {
+                (false, _) => String::new(),
+                (true, true) => format!(
+                    " scaled for correlated residuals (LR / {:.2}; {:.1} counted independent)",
+                    c.lr_scale, c.delta_aic_independent
+                ),
+                (true, false) => format!(
+                    " counted independent; {:.1} scaled for correlated residuals, LR / {:.2}",
+                    c.delta_aic_scaled, c.lr_scale
+                ),
+            };
             format!(
-                "add `{}`: {} (delta AIC {:.1}{}; chi2_red {:.3} -> {:.3})",
+                "add `{}`: {} (delta AIC {:.1}{scaled}{}; chi2_red {:.3} -> {:.3})",
                 c.effect,
                 c.explanation,
                 c.delta_aic,

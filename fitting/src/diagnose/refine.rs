@@ -5,20 +5,23 @@ use super::{Candidate, DiagnoseOptions};
 use crate::data::{Dataset, Profiles};
 use crate::engine::Starts;
 use crate::fit::{Fit, FitError, FitOptions, fit_with_starts};
-use crate::stats::chi2_sf;
 use rayon::prelude::*;
 
-/// Sets a candidate's statistics from its fit: `delta AIC`, the likelihood ratio and the
-/// acceptance rule against the base fit (for the first refits and after a refinement).
+/// Sets a candidate's statistics from its fit: `delta AIC`, the likelihood ratio (both
+/// scaled for correlated residuals, [`crate::evidence`]) and the acceptance rule against the
+/// base fit (for the first refits and after a refinement).
 pub(super) fn judge(c: &mut Candidate, base: &Fit, opts: &DiagnoseOptions) {
-    let df = c.fit.n_params.saturating_sub(base.n_params);
-    let lr = base.chi2 - c.fit.chi2;
-    let p_value = (df > 0).then(|| chi2_sf(lr.max(0.0), df as f64));
-    c.delta_aic = c.fit.aic - base.aic;
-    c.df = df;
-    c.lr = lr;
-    c.p_value = p_value;
-    c.accepted = c.delta_aic <= opts.accept_delta_aic && p_value.is_none_or(|p| p < opts.accept_p);
+    let e = crate::evidence::compare(base, &c.fit);
+    (c.delta_aic, c.p_value) = e.by(opts.evidence);
+    c.scaled = e.scaled_by(opts.evidence);
+    c.delta_aic_independent = e.delta_aic_independent;
+    c.delta_aic_scaled = e.delta_aic;
+    c.p_value_scaled = e.p_value;
+    c.df = e.df;
+    c.lr = e.lr;
+    c.lr_scale = e.scale;
+    c.accepted =
+        c.delta_aic <= opts.accept_delta_aic && c.p_value.is_none_or(|p| p < opts.accept_p);
 }
 
 /// Refines on the full model the candidates (fitted on the coarse model only) that can still
@@ -44,7 +47,9 @@ pub(super) fn refine_competitors(
     skipped: &mut Vec<(String, String)>,
     opts: &DiagnoseOptions,
 ) {
-    let optimistic = |c: &Candidate| c.delta_aic - 5.0 * c.fit.predicted_decrease - 4.0;
+    // The predicted decrease is of chi^2: it scales as the likelihood ratio does.
+    let scale = |c: &Candidate| if c.scaled { c.lr_scale } else { 1.0 };
+    let optimistic = |c: &Candidate| c.delta_aic - 5.0 * c.fit.predicted_decrease / scale(c) - 4.0;
     let mut failed: Vec<usize> = Vec::new();
     loop {
         let best_upper = candidates

@@ -44,7 +44,6 @@ use crate::data::{Dataset, Profiles};
 use crate::engine::Starts;
 use crate::fit::{Fit, FitError, FitOptions, effect_list, fit_with_starts};
 use crate::problem::{BoundaryUse, ContinuumForward, Forward, Measurement};
-use crate::stats::chi2_sf;
 use context::Ctx;
 use continuum::Model;
 use rand::{Rng, SeedableRng};
@@ -81,6 +80,8 @@ pub struct DiscoverOptions {
     pub with_time: bool,
     /// Coefficient step of the candidates' finite differences (default 0.02).
     pub fd_theta: f64,
+    /// The evidence a term is accepted by ([`crate::evidence`], default `Auto`).
+    pub evidence: crate::evidence::EvidenceRule,
 }
 
 impl Default for DiscoverOptions {
@@ -96,6 +97,7 @@ impl Default for DiscoverOptions {
             seed: 1,
             with_time: true,
             fd_theta: 0.02,
+            evidence: crate::evidence::EvidenceRule::Auto,
         }
     }
 }
@@ -402,21 +404,23 @@ pub fn discover(
             })
             .collect();
         let mut tried: Vec<Tried> = Vec::new();
-        let mut best: Option<(usize, usize, f64)> = None; // (position in top, k, aic)
+        let mut best: Option<(usize, usize, f64)> = None; // (position in top, k, delta AIC)
         for (pos, ((k, s), f)) in top.iter().zip(&fits).enumerate() {
             match f {
                 Ok(fit) => {
-                    let lr = (cur_fit.chi2 - fit.chi2).max(0.0);
+                    // By the evidence rule, as the diagnosis judges its candidates
+                    // (crate::evidence).
+                    let (delta, p) = crate::evidence::compare(&cur_fit, fit).by(opts.evidence);
                     tried.push(Tried {
                         term: labels[*k].clone(),
                         linear_drop: s.drop,
-                        delta_aic: Some(fit.aic - cur_fit.aic),
-                        p_value: Some(chi2_sf(lr, 1.0)),
+                        delta_aic: Some(delta),
+                        p_value: p,
                         chi2_red: Some(fit.chi2_red),
                         error: None,
                     });
-                    if best.is_none_or(|b| fit.aic < b.2) {
-                        best = Some((pos, *k, fit.aic));
+                    if best.is_none_or(|b| delta < b.2) {
+                        best = Some((pos, *k, delta));
                     }
                 }
                 Err(e) => tried.push(Tried {
@@ -434,7 +438,7 @@ pub fn discover(
             t.delta_aic.is_some_and(|d| d <= opts.accept_delta_aic)
                 && t.p_value.is_some_and(|p| p < accept_p)
         });
-        let Some((pos, k, aic)) = accepted else {
+        let Some((pos, k, best_delta)) = accepted else {
             rejected = tried;
             break;
         };
@@ -442,7 +446,7 @@ pub fn discover(
         let mut indistinguishable: Vec<String> = tried
             .iter()
             .enumerate()
-            .filter(|(i, t)| *i != pos && t.delta_aic.is_some_and(|d| d + cur_fit.aic - aic <= 2.0))
+            .filter(|(i, t)| *i != pos && t.delta_aic.is_some_and(|d| d - best_delta <= 2.0))
             .map(|(_, t)| t.term.clone())
             .collect();
         // Candidates not refitted whose linearised drop is within 2 of the added one's.
