@@ -6,9 +6,10 @@
 //! a moving average across neighbouring bins), the stated `c_err` equal to the marginal sd in
 //! both. Over seeded realisations, how often each 95 % interval contains the truth.
 
+mod common;
+
 use continuum::Model;
-use fitting::engine::{EngineOptions, Starts};
-use fitting::fit::{FitOptions, ParamEstimate, fit_with_starts};
+use fitting::fit::ParamEstimate;
 use fitting::synth::{CorrelatedNoise, SynthSpec, synthesize_correlated};
 
 const TRUTH: [f64; 2] = [2.0, 6.0];
@@ -31,19 +32,6 @@ fn coverage(
     seeds: std::ops::Range<u64>,
 ) -> [[usize; 3]; 2] {
     let model = Model::from_names(&["asymmetric"]).unwrap();
-    // The optimiser starts at the truth (the test is of the intervals, not of the search).
-    let opts = FitOptions {
-        engine: EngineOptions {
-            screen_per_param: 0,
-            max_polish: 1,
-            ..EngineOptions::default()
-        },
-        ..FitOptions::default()
-    };
-    let starts = Starts {
-        informed: vec![TRUTH.to_vec()],
-        screen_only: None,
-    };
     let mut hits = [[0; 3]; 2];
     for seed in seeds {
         let mut s = SynthSpec::reference_layout(&format!("cov-{seed}"), seed);
@@ -51,7 +39,8 @@ fn coverage(
         s.times = (1..=nt).map(|i| 240.0 * i as f64 / nt as f64).collect();
         let ds = synthesize_correlated(&model, &TRUTH, &s, noise).unwrap();
         let p = ds.profiles().unwrap();
-        let f = fit_with_starts(&ds, &p, &model, &starts, &opts).unwrap();
+        // The optimiser starts at the truth (the test is of the intervals, not of the search).
+        let f = common::fit_from(&ds, &p, &model, &TRUTH, None);
         let dof = (f.n_points - f.n_params) as f64;
         let t = fitting::stats::student_t_quantile(0.975, dof);
         for (q, name) in ["beta", "alpha"].iter().enumerate() {

@@ -10,10 +10,11 @@
 //! sd. The truth is the linear model (beta = 2) and the spurious candidate `asymmetric`
 //! (adds alpha, nested at alpha = 0); the real one is `asymmetric` with alpha = 6.
 
+mod common;
+
 use continuum::Model;
-use fitting::engine::{EngineOptions, Starts};
 use fitting::evidence::{Evidence, compare};
-use fitting::fit::{Fit, FitOptions, fit_with_starts};
+use fitting::fit::Fit;
 use fitting::synth::{CorrelatedNoise, SynthSpec, synthesize_correlated};
 
 const INDEPENDENT: CorrelatedNoise = CorrelatedNoise {
@@ -30,20 +31,7 @@ fn accepted_by_rule(delta_aic: f64, p: Option<f64>) -> bool {
 }
 
 fn fit(ds: &fitting::Dataset, model: &Model, start: &[f64]) -> Fit {
-    let p = ds.profiles().unwrap();
-    let opts = FitOptions {
-        engine: EngineOptions {
-            screen_per_param: 0,
-            max_polish: 1,
-            ..EngineOptions::default()
-        },
-        ..FitOptions::default()
-    };
-    let starts = Starts {
-        informed: vec![start.to_vec()],
-        screen_only: None,
-    };
-    fit_with_starts(ds, &p, model, &starts, &opts).unwrap()
+    common::fit_from(ds, &ds.profiles().unwrap(), model, start, None)
 }
 
 /// The evidence for `asymmetric` against `linear` on data of `truth` (`[beta, alpha]`) over
@@ -133,7 +121,6 @@ fn a_real_effect_still_passes_on_correlated_noise() {
 /// does not.
 #[test]
 fn the_noise_of_a_second_realisation_keeps_misfit_out_of_the_scale() {
-    use std::sync::Arc;
     let linear = Model::linear();
     let cand = Model::from_names(&["diffusion_scale"]).unwrap();
     let truth = Model::from_names(&["asymmetric"]).unwrap();
@@ -149,20 +136,7 @@ fn the_noise_of_a_second_realisation_keeps_misfit_out_of_the_scale() {
         let grids = [a.profiles().unwrap(), b.profiles().unwrap()];
         let noise = fitting::replicas::noise_against_others(&grids, 0).expect("one grid");
         let fit_on = |model: &Model, start: &[f64], noise: Option<&fitting::fit::NoiseGrid>| {
-            let opts = FitOptions {
-                engine: EngineOptions {
-                    screen_per_param: 0,
-                    max_polish: 1,
-                    ..EngineOptions::default()
-                },
-                noise: noise.cloned().map(Arc::new),
-                ..FitOptions::default()
-            };
-            let starts = Starts {
-                informed: vec![start.to_vec()],
-                screen_only: None,
-            };
-            fit_with_starts(&a, &grids[0], model, &starts, &opts).unwrap()
+            common::fit_from(&a, &grids[0], model, start, noise.cloned())
         };
         let base = fit_on(&linear, &[2.0], None);
         let plain = compare(&base, &fit_on(&cand, &[2.0, 0.01], None));
