@@ -50,12 +50,11 @@ use serde::Serialize;
 #[serde(rename_all = "lowercase")]
 pub enum EvidenceRule {
     /// `Scaled` where the scale comes from a realisation of the noise alone
-    /// ([`crate::fit::FitOptions::noise`], a replica diagnosis), else `Independent` (the
-    /// default).
-    #[default]
+    /// ([`crate::fit::FitOptions::noise`], a replica diagnosis), else `Independent`.
     Auto,
     /// Every value counted as independent with its stated error (the likelihood's own
-    /// assumption). The scaled figures are reported beside.
+    /// assumption; the default). The scaled figures are reported beside.
+    #[default]
     Independent,
     /// The likelihood ratio divided by the variance inflation `s` of the larger model's
     /// residuals. `s` counts misfit structure left in those residuals as correlation, so on

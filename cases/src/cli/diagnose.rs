@@ -56,7 +56,7 @@ pub struct DiagnoseArgs {
     /// values (docs/fitting.md, "Evidence with correlated residuals"); `auto` scales where
     /// the correlation is measured on the noise alone (with `--replica`: each realisation
     /// against the others) and counts independent otherwise.
-    #[arg(long, value_enum, default_value_t = EvidenceArg::Auto)]
+    #[arg(long, value_enum, default_value_t = EvidenceArg::Independent)]
     pub evidence: EvidenceArg,
     /// How the model meets the measurement (the start of the diagnosis).
     #[command(flatten)]

@@ -177,7 +177,7 @@ impl Default for DiagnoseOptions {
             indistinguishable_aic: 2.0,
             adequate_chi2_red: 1.5,
             refuse_unidentified: true,
-            evidence: crate::evidence::EvidenceRule::Auto,
+            evidence: crate::evidence::EvidenceRule::Independent,
         }
     }
 }

@@ -80,7 +80,7 @@ pub struct DiscoverOptions {
     pub with_time: bool,
     /// Coefficient step of the candidates' finite differences (default 0.02).
     pub fd_theta: f64,
-    /// The evidence a term is accepted by ([`crate::evidence`], default `Auto`).
+    /// The evidence a term is accepted by ([`crate::evidence`], default independent).
     pub evidence: crate::evidence::EvidenceRule,
 }
 
@@ -97,7 +97,7 @@ impl Default for DiscoverOptions {
             seed: 1,
             with_time: true,
             fd_theta: 0.02,
-            evidence: crate::evidence::EvidenceRule::Auto,
+            evidence: crate::evidence::EvidenceRule::Independent,
         }
     }
 }
