@@ -8,6 +8,7 @@
 
 mod common;
 
+use common::{CORRELATED, INDEPENDENT};
 use continuum::Model;
 use fitting::fit::ParamEstimate;
 use fitting::synth::{CorrelatedNoise, SynthSpec, synthesize_correlated};
@@ -55,18 +56,6 @@ fn coverage(
     }
     hits
 }
-
-const INDEPENDENT: CorrelatedNoise = CorrelatedNoise {
-    rho_t: 0.0,
-    smooth_y: 0.0,
-};
-
-/// AR(1) 0.85 between consecutive profiles, neighbouring bins at half weight (lag-1
-/// correlation across depth 2/3).
-const CORRELATED: CorrelatedNoise = CorrelatedNoise {
-    rho_t: 0.85,
-    smooth_y: 0.5,
-};
 
 /// Realisations per case. With honest 95 % intervals the count of hits is Binomial(40, 0.95):
 /// mean 38, sd 1.38; `P(hits <= 33) = 0.5 %` and `P(hits <= 32) = 0.1 %`.

@@ -12,19 +12,11 @@
 
 mod common;
 
+use common::{CORRELATED, INDEPENDENT};
 use continuum::Model;
 use fitting::evidence::{Evidence, compare};
 use fitting::fit::Fit;
 use fitting::synth::{CorrelatedNoise, SynthSpec, synthesize_correlated};
-
-const INDEPENDENT: CorrelatedNoise = CorrelatedNoise {
-    rho_t: 0.0,
-    smooth_y: 0.0,
-};
-const CORRELATED: CorrelatedNoise = CorrelatedNoise {
-    rho_t: 0.85,
-    smooth_y: 0.5,
-};
 
 fn accepted_by_rule(delta_aic: f64, p: Option<f64>) -> bool {
     delta_aic <= -10.0 && p.is_some_and(|p| p < 1e-3)

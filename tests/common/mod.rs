@@ -40,3 +40,16 @@ pub fn fit_from(
     };
     fitting::fit::fit_with_starts(ds, profiles, model, &starts, &opts).unwrap()
 }
+
+/// Independent noise of the synthetic datasets (`fitting::synth::synthesize_correlated`).
+pub const INDEPENDENT: fitting::synth::CorrelatedNoise = fitting::synth::CorrelatedNoise {
+    rho_t: 0.0,
+    smooth_y: 0.0,
+};
+
+/// Noise correlated like coarse-grained particle data: AR(1) 0.85 between consecutive
+/// profiles, neighbouring bins at half weight (lag-1 correlation across depth 2/3).
+pub const CORRELATED: fitting::synth::CorrelatedNoise = fitting::synth::CorrelatedNoise {
+    rho_t: 0.85,
+    smooth_y: 0.5,
+};
