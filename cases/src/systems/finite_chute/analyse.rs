@@ -91,6 +91,11 @@ pub struct SpeciesDeposit {
     pub left: [u64; 3],
     /// Spheres charged (all replicas).
     pub charged: u64,
+    /// Whether the mean distribution peaks in an end bin of the tray (bin 1, against the far
+    /// wall, or the last): the tray may cut the landing distribution, and then the peak
+    /// height and FWHM are those of a pile at the tray's end, not of the deposit.
+    #[serde(default)]
+    pub peak_at_tray_end: bool,
 }
 
 /// A two-sample K-S comparison.
@@ -542,6 +547,7 @@ pub fn analyse(
             off_tray,
             left,
             charged,
+            peak_at_tray_end: in_bins > 0 && (peak_bin == 1 || peak_bin == case.bins),
         });
     }
     let mut csv = String::from(
@@ -703,6 +709,20 @@ pub fn summary_text(s: &Summary) -> String {
             sp.left[2],
             sp.charged
         );
+        if sp.peak_at_tray_end {
+            let _ = writeln!(
+                t,
+                "          its distribution peaks in bin {} at the tray's end{}: the tray may cut it \
+                 off (move or widen it: tray.start, tray.width), and its peak height and FWHM \
+                 are then those of a pile against the end, not of the deposit",
+                sp.peak_bin,
+                if sp.peak_bin == 1 {
+                    " (the far wall)"
+                } else {
+                    ""
+                }
+            );
+        }
     }
     let _ = writeln!(
         t,

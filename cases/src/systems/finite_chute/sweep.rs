@@ -9,6 +9,11 @@
 //! L_crit is read (the longest length would otherwise always pass for the plateau). The rule is applied to each replica's peak heights (replica
 //! k of every length) and to their mean; the uncertainty is the replicas' standard deviation.
 //!
+//! A length whose distribution of any species peaks at an end bin of the tray
+//! ([`super::analyse::SpeciesDeposit::peak_at_tray_end`]: the stream reaches the far wall)
+//! is not a point of the curve: both rules read only the lengths before the first such one,
+//! and the text says which were left out.
+//!
 //! Second rule, the source's Fig. 40(b): the degree of mixing R of eq. 4.10 (the large
 //! species' FWHM over the sum of both FWHMs) against L; L_crit(R) is the first length at which
 //! R has fallen to the source's segregated value 0.25, linearly interpolated, per replica and
@@ -57,6 +62,10 @@ pub struct SweepResult {
     /// The same for each replica [m].
     #[serde(default)]
     pub l_crit_r_replicas: Vec<Option<f64>>,
+    /// Per length: whether a species' distribution peaks at an end bin of the tray (such a
+    /// length and the longer ones are left out of both L_crit rules).
+    #[serde(default)]
+    pub at_tray_end: Vec<bool>,
     /// Standard deviation of the replicas' L_crit(R) [m] (`None` with fewer than two).
     #[serde(default)]
     pub l_crit_r_std: Option<f64>,
@@ -123,7 +132,14 @@ pub fn analyse_lengths(points: &[(f64, &Summary)]) -> Option<SweepResult> {
     let first = pts.first()?.1;
     let names: Vec<String> = first.species.iter().map(|s| s.name.clone()).collect();
     let rule = first.small;
+    let at_tray_end: Vec<bool> = pts
+        .iter()
+        .map(|p| p.1.species.iter().any(|s| s.peak_at_tray_end))
+        .collect();
+    // The lengths the rules read: those before the first whose deposit is cut by the tray.
+    let usable = at_tray_end.iter().position(|&b| b).unwrap_or(pts.len());
     let lengths: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let rule_lengths = &lengths[..usable];
     let peak = |f: &dyn Fn(&super::analyse::SpeciesDeposit) -> f64| -> Vec<Vec<f64>> {
         pts.iter()
             .map(|p| p.1.species.iter().map(f).collect())
@@ -139,11 +155,11 @@ pub fn analyse_lengths(points: &[(f64, &Summary)]) -> Option<SweepResult> {
         .unwrap_or(0);
     let l_crit_replicas: Vec<Option<f64>> = (0..reps)
         .map(|k| {
-            let p: Vec<f64> = pts
+            let p: Vec<f64> = pts[..usable]
                 .iter()
                 .map(|p| p.1.species[rule].peak_heights[k])
                 .collect();
-            l_crit_rule(&lengths, &p)
+            l_crit_rule(rule_lengths, &p)
         })
         .collect();
     let l_crit_std = std_of_found(&l_crit_replicas);
@@ -151,22 +167,23 @@ pub fn analyse_lengths(points: &[(f64, &Summary)]) -> Option<SweepResult> {
     let r_reps = pts.iter().map(|p| p.1.mixing_rs.len()).min().unwrap_or(0);
     let l_crit_r_replicas: Vec<Option<f64>> = (0..r_reps)
         .map(|k| {
-            let r: Vec<f64> = pts.iter().map(|p| p.1.mixing_rs[k]).collect();
-            first_crossing_below(&lengths, &r, SEGREGATED_R)
+            let r: Vec<f64> = pts[..usable].iter().map(|p| p.1.mixing_rs[k]).collect();
+            first_crossing_below(rule_lengths, &r, SEGREGATED_R)
         })
         .collect();
-    let l_crit_r = mixing_r
+    let l_crit_r = mixing_r[..usable]
         .iter()
         .copied()
         .collect::<Option<Vec<f64>>>()
-        .and_then(|r| first_crossing_below(&lengths, &r, SEGREGATED_R));
+        .and_then(|r| first_crossing_below(rule_lengths, &r, SEGREGATED_R));
     Some(SweepResult {
         l_crit_r,
         l_crit_r_std: std_of_found(&l_crit_r_replicas),
         l_crit_r_replicas,
         mixing_r_std: pts.iter().map(|p| p.1.mixing_r_std).collect(),
         mixing_r,
-        l_crit: l_crit_rule(&lengths, &mean),
+        l_crit: l_crit_rule(rule_lengths, &mean[..usable]),
+        at_tray_end,
         lengths,
         rule_species: names[rule].clone(),
         species: names,
@@ -212,6 +229,9 @@ pub fn sweep_text(r: &SweepResult) -> String {
         let _ = write!(t, "   {rk:>12}   {:>17}", cell(r.l_crit_eq49[k]));
         if with_2d {
             let _ = write!(t, "   {:>21}", cell(r.l_crit_2d.get(k).copied().flatten()));
+        }
+        if r.at_tray_end.get(k).copied().unwrap_or(false) {
+            t.push_str("   (peak at the tray's end: left out of the L_crit rules)");
         }
         t.push('\n');
     }
@@ -259,7 +279,75 @@ pub fn sweep_text(r: &SweepResult) -> String {
 
 #[cfg(test)]
 mod tests {
+    use super::super::analyse::SpeciesDeposit;
     use super::*;
+
+    /// A length's summary with one species of peak height `peak` (one replica).
+    fn point(peak: f64, at_end: bool) -> Summary {
+        Summary {
+            name: "t".into(),
+            length: 1.0,
+            angle: 45.0,
+            replicas: 1,
+            species: vec![SpeciesDeposit {
+                name: "d6".into(),
+                fraction: vec![peak],
+                fraction_std: vec![0.0],
+                peak_bin: if at_end { 1 } else { 4 },
+                peak_heights: vec![peak],
+                peak_height: peak,
+                peak_height_std: 0.0,
+                fwhms: Vec::new(),
+                fwhm: f64::NAN,
+                in_bins: 1,
+                off_tray: 0,
+                left: [0; 3],
+                charged: 1,
+                peak_at_tray_end: at_end,
+            }],
+            small: 0,
+            mass_balance_ok: true,
+            profile: None,
+            mixing_rs: Vec::new(),
+            mixing_r: None,
+            mixing_r_std: 0.0,
+            xc_max: None,
+            ks: vec![],
+            l_crit_eq49: None,
+            l_crit_2d: None,
+            l_crit_2d_note: None,
+            t_s: None,
+            c_dbar: (1.0, 1.0),
+            end_times: vec![],
+            steps: 0,
+        }
+    }
+
+    #[test]
+    fn lengths_whose_deposit_piles_at_the_tray_end_are_left_out_of_the_rule() {
+        // 1-4 m level off at 20 %; at 5 m the stream reaches the far wall and the pile there
+        // reads 25 %: a rise that would otherwise set the "plateau".
+        let peaks = [
+            (40.0, false),
+            (30.0, false),
+            (21.0, false),
+            (20.0, false),
+            (25.0, true),
+        ];
+        let sums: Vec<Summary> = peaks.iter().map(|&(p, e)| point(p, e)).collect();
+        let pts: Vec<(f64, &Summary)> = sums
+            .iter()
+            .enumerate()
+            .map(|(k, s)| ((k + 1) as f64, s))
+            .collect();
+        let r = analyse_lengths(&pts).unwrap();
+        assert_eq!(r.at_tray_end, vec![false, false, false, false, true]);
+        let want = l_crit_rule(&[1.0, 2.0, 3.0, 4.0], &[40.0, 30.0, 21.0, 20.0]);
+        assert!(want.is_some());
+        assert_eq!(r.l_crit, want);
+        assert_eq!(r.l_crit_replicas, vec![want]);
+        assert!(sweep_text(&r).contains("peak at the tray's end: left out of the L_crit rules"));
+    }
 
     #[test]
     fn rule_interpolates_where_the_drop_levels() {

@@ -353,6 +353,7 @@ mod tests {
                 off_tray: 0,
                 left: [0; 3],
                 charged: n,
+                peak_at_tray_end: false,
                 fraction,
             }],
             small: 0,
