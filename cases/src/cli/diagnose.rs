@@ -291,12 +291,13 @@ fn diagnosis_report(ds: &Dataset, d: &Diagnosis) -> String {
                 .unwrap_or_else(|| "-".into()),
             {
                 // The evidence the rule did not use: scaled beside independent, and back.
+                let e = &c.evidence;
                 let other = if c.scaled {
-                    c.delta_aic_independent
+                    e.delta_aic_independent
                 } else {
-                    c.delta_aic_scaled
+                    e.delta_aic
                 };
-                format!("{other:.1} (/ {:.2})", c.lr_scale)
+                format!("{other:.1} (/ {:.2})", e.scale)
             },
             format!("{:.4}", c.fit.chi2_red),
             format!("{:.5}", c.fit.rmse),

@@ -34,7 +34,7 @@ mod refine;
 
 use artefacts::{artefact_tries, separating_measurement};
 pub use auto::{AutoDiagnosis, Step, diagnose_auto};
-use refine::{judge, refine_competitors};
+use refine::refine_competitors;
 
 /// Makes a fresh instance of an effect (a model takes ownership of its effects).
 pub type EffectFactory = Arc<dyn Fn() -> Box<dyn Effect> + Send + Sync>;
@@ -192,24 +192,18 @@ pub struct Candidate {
     /// `AIC(model + effect) - AIC(model)` by the options' evidence rule
     /// ([`DiagnoseOptions::evidence`]).
     pub delta_aic: f64,
-    /// The same with every value counted as independent.
-    pub delta_aic_independent: f64,
-    /// The same scaled for correlated residuals ([`crate::evidence`]: the quasi-AIC
-    /// difference; equal to the independent one where the residuals pass as independent).
-    pub delta_aic_scaled: f64,
     /// Likelihood-ratio p-value by the evidence rule (`None` where the candidate adds no
     /// parameter).
     pub p_value: Option<f64>,
-    /// The p-value of the scaled ratio.
-    pub p_value_scaled: Option<f64>,
+    /// Both readings of the evidence against the current model: the likelihood ratio, the
+    /// parameters added, `delta AIC` and p-value counted independent and scaled for
+    /// correlated residuals, and the scale ([`crate::evidence::Evidence`]).
+    pub evidence: crate::evidence::Evidence,
     /// Whether the rule took the scaled evidence ([`crate::evidence::Evidence::scaled_by`]).
     pub scaled: bool,
-    /// `LR = chi^2(model) - chi^2(model + effect)`.
+    /// `LR = chi^2(model) - chi^2(model + effect)` (the evidence's `lr`).
     pub lr: f64,
-    /// The variance inflation that divides `lr` ([`crate::evidence::Evidence::scale`], 1 for
-    /// independent residuals).
-    pub lr_scale: f64,
-    /// Parameters added.
+    /// Parameters added (the evidence's `df`).
     pub df: usize,
     /// Whether the candidate meets the acceptance rule.
     pub accepted: bool,
@@ -302,10 +296,10 @@ impl Diagnosis {
                     "rmse": c.fit.rmse,
                     "aic": c.fit.aic,
                     "lr": c.lr,
-                    "lr_scale": c.lr_scale,
-                    "delta_aic_independent": c.delta_aic_independent,
-                    "delta_aic_scaled": c.delta_aic_scaled,
-                    "p_value_scaled": c.p_value_scaled,
+                    "lr_scale": c.evidence.scale,
+                    "delta_aic_independent": c.evidence.delta_aic_independent,
+                    "delta_aic_scaled": c.evidence.delta_aic,
+                    "p_value_scaled": c.evidence.p_value,
                     "scaled": c.scaled,
                     "df": c.df,
                     "accepted": c.accepted,
@@ -494,26 +488,14 @@ pub fn diagnose_fitted(
                 },
             };
             let fit = fit_with_starts(dataset, profiles, m, &starts, &fit_opts)?;
-            let mut c = Candidate {
-                effect: name.clone(),
-                explanation: explanation.clone(),
-                delta_aic: f64::NAN,
-                delta_aic_independent: f64::NAN,
-                delta_aic_scaled: f64::NAN,
-                p_value: None,
-                p_value_scaled: None,
-                scaled: false,
-                lr: f64::NAN,
-                lr_scale: 1.0,
-                df: 0,
-                accepted: false,
+            let c = Candidate::judged(
+                (name.clone(), explanation.clone()),
                 fit,
-                model: m.clone(),
-                artefact: false,
-                measurement: base.measurement,
-                refused: None,
-            };
-            judge(&mut c, &base, opts);
+                m.clone(),
+                (false, base.measurement),
+                &base,
+                opts,
+            );
             Ok(c)
         })
         .inspect(|_| opts.fit.progress.advance(1))
@@ -563,26 +545,14 @@ pub fn diagnose_fitted(
                 ..opts.fit.clone()
             });
             let fit = fit_with_starts(dataset, profiles, model, &starts, &o)?;
-            let mut c = Candidate {
-                effect: name.clone(),
-                explanation: explanation.clone(),
-                delta_aic: f64::NAN,
-                delta_aic_independent: f64::NAN,
-                delta_aic_scaled: f64::NAN,
-                p_value: None,
-                p_value_scaled: None,
-                scaled: false,
-                lr: f64::NAN,
-                lr_scale: 1.0,
-                df: 0,
-                accepted: false,
+            let c = Candidate::judged(
+                (name.clone(), explanation.clone()),
                 fit,
-                model: model.clone(),
-                artefact: true,
-                measurement: *meas,
-                refused: None,
-            };
-            judge(&mut c, &base, opts);
+                model.clone(),
+                (true, *meas),
+                &base,
+                opts,
+            );
             Ok(Some(c))
         })
         .inspect(|_| opts.fit.progress.advance(1))
@@ -687,15 +657,16 @@ fn summarise(
     let mut s = match verdict {
         Verdict::Add => {
             let c = best.expect("add has a candidate");
-            let scaled = match (c.lr_scale > 1.0, c.scaled) {
+            let e = &c.evidence;
+            let scaled = match (e.scale > 1.0, c.scaled) {
                 (false, _) => String::new(),
                 (true, true) => format!(
                     " scaled for correlated residuals (LR / {:.2}; {:.1} counted independent)",
-                    c.lr_scale, c.delta_aic_independent
+                    e.scale, e.delta_aic_independent
                 ),
                 (true, false) => format!(
                     " counted independent; {:.1} scaled for correlated residuals, LR / {:.2}",
-                    c.delta_aic_scaled, c.lr_scale
+                    e.delta_aic, e.scale
                 ),
             };
             format!(

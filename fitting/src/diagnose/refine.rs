@@ -7,19 +7,52 @@ use crate::engine::Starts;
 use crate::fit::{Fit, FitError, FitOptions, fit_with_starts};
 use rayon::prelude::*;
 
-/// Sets a candidate's statistics from its fit: `delta AIC`, the likelihood ratio (both
-/// scaled for correlated residuals, [`crate::evidence`]) and the acceptance rule against the
-/// base fit (for the first refits and after a refinement).
+impl Candidate {
+    /// The candidate `(effect, explanation)` refitted as `fit` of `model`, `(artefact,
+    /// measurement)`, judged against the base fit ([`judge`]).
+    pub(super) fn judged(
+        (effect, explanation): (String, String),
+        fit: Fit,
+        model: continuum::Model,
+        (artefact, measurement): (bool, crate::problem::Measurement),
+        base: &Fit,
+        opts: &DiagnoseOptions,
+    ) -> Candidate {
+        let evidence = crate::evidence::compare(base, &fit);
+        let mut c = Candidate {
+            effect,
+            explanation,
+            delta_aic: f64::NAN,
+            p_value: None,
+            evidence,
+            scaled: false,
+            lr: evidence.lr,
+            df: evidence.df,
+            accepted: false,
+            fit,
+            model,
+            artefact,
+            measurement,
+            refused: None,
+        };
+        apply_rule(&mut c, evidence, opts);
+        c
+    }
+}
+
+/// Sets a candidate's statistics from its fit: its evidence against the base fit (both
+/// readings, [`crate::evidence`]), the `delta AIC` and p-value by the rule and the acceptance
+/// rule (for the first refits and after a refinement).
 pub(super) fn judge(c: &mut Candidate, base: &Fit, opts: &DiagnoseOptions) {
-    let e = crate::evidence::compare(base, &c.fit);
+    apply_rule(c, crate::evidence::compare(base, &c.fit), opts);
+}
+
+/// The candidate's statistics from its evidence `e` by the options' rule.
+fn apply_rule(c: &mut Candidate, e: crate::evidence::Evidence, opts: &DiagnoseOptions) {
     (c.delta_aic, c.p_value) = e.by(opts.evidence);
     c.scaled = e.scaled_by(opts.evidence);
-    c.delta_aic_independent = e.delta_aic_independent;
-    c.delta_aic_scaled = e.delta_aic;
-    c.p_value_scaled = e.p_value;
-    c.df = e.df;
-    c.lr = e.lr;
-    c.lr_scale = e.scale;
+    (c.lr, c.df) = (e.lr, e.df);
+    c.evidence = e;
     c.accepted =
         c.delta_aic <= opts.accept_delta_aic && c.p_value.is_none_or(|p| p < opts.accept_p);
 }
@@ -48,7 +81,7 @@ pub(super) fn refine_competitors(
     opts: &DiagnoseOptions,
 ) {
     // The predicted decrease is of chi^2: it scales as the likelihood ratio does.
-    let scale = |c: &Candidate| if c.scaled { c.lr_scale } else { 1.0 };
+    let scale = |c: &Candidate| if c.scaled { c.evidence.scale } else { 1.0 };
     let optimistic = |c: &Candidate| c.delta_aic - 5.0 * c.fit.predicted_decrease / scale(c) - 4.0;
     let mut failed: Vec<usize> = Vec::new();
     loop {
