@@ -127,7 +127,7 @@ fn the_noise_of_a_second_realisation_keeps_misfit_out_of_the_scale() {
         let (a, b) = (realise(0), realise(1));
         let grids = [a.profiles().unwrap(), b.profiles().unwrap()];
         let noise = fitting::replicas::noise_against_others(&grids, 0).expect("one grid");
-        let fit_on = |model: &Model, start: &[f64], noise: Option<&fitting::fit::NoiseGrid>| {
+        let fit_on = |model: &Model, start: &[f64], noise: Option<&fitting::data::NoiseGrid>| {
             common::fit_from(&a, &grids[0], model, start, noise.cloned())
         };
         let base = fit_on(&linear, &[2.0], None);

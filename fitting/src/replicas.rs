@@ -23,7 +23,7 @@
 //!    `sum_i (p_i - p_w)^2 / se_i^2 / (N - 1)` (`p_w` the inverse-variance mean) says how the
 //!    across-replica scatter compares with the stated intervals (about 1 when they are honest).
 
-use crate::data::{Dataset, Profiles};
+use crate::data::{Dataset, NoiseGrid, Profiles};
 use crate::diagnose::{AutoDiagnosis, DiagnoseOptions, diagnose_auto};
 use crate::engine::Starts;
 use crate::fit::{Fit, FitError, effect_list, fit_with_starts};
@@ -269,7 +269,7 @@ pub fn agreement(name: &str, est: &[Estimate]) -> ParamAgreement {
 /// (`e` the stated errors): what the values of `i` scatter by, without any misfit of a model.
 /// `None` where the realisations are not on one grid (the same times and bins) or there is
 /// only one.
-pub fn noise_against_others(all: &[Profiles], i: usize) -> Option<crate::fit::NoiseGrid> {
+pub fn noise_against_others(all: &[Profiles], i: usize) -> Option<NoiseGrid> {
     let me = all.get(i)?;
     let others: Vec<&Profiles> = all
         .iter()
@@ -277,14 +277,7 @@ pub fn noise_against_others(all: &[Profiles], i: usize) -> Option<crate::fit::No
         .filter(|&(j, _)| j != i)
         .map(|(_, p)| p)
         .collect();
-    let same_grid = |p: &Profiles| {
-        p.times.len() == me.times.len()
-            && p.n_bins() == me.n_bins()
-            && p.times
-                .iter()
-                .zip(&me.times)
-                .all(|(a, b)| (a - b).abs() <= 1e-9 * a.abs().max(1.0))
-    };
+    let same_grid = |p: &Profiles| p.n_bins() == me.n_bins() && me.same_times(&p.times);
     if others.is_empty() || !others.iter().all(|p| same_grid(p)) {
         return None;
     }
@@ -306,7 +299,7 @@ pub fn noise_against_others(all: &[Profiles], i: usize) -> Option<crate::fit::No
                 .collect()
         })
         .collect();
-    Some(crate::fit::NoiseGrid {
+    Some(NoiseGrid {
         times: me.times.clone(),
         z,
     })
@@ -371,10 +364,8 @@ pub fn diagnose_replicas(
     };
     let fits: Vec<Fit> = datasets
         .iter()
-        .map(|d| {
-            let p = d.profiles()?;
-            fit_with_starts(d, &p, &consensus_model, &Starts::default(), &fit_opts)
-        })
+        .zip(&profiles)
+        .map(|(d, p)| fit_with_starts(d, p, &consensus_model, &Starts::default(), &fit_opts))
         .collect::<Result<_, _>>()?;
     let agreement: Vec<ParamAgreement> = fits[0]
         .params

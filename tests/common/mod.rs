@@ -23,7 +23,7 @@ pub fn fit_from(
     profiles: &fitting::Profiles,
     model: &continuum::Model,
     start: &[f64],
-    noise: Option<fitting::fit::NoiseGrid>,
+    noise: Option<fitting::data::NoiseGrid>,
 ) -> fitting::Fit {
     let opts = fitting::FitOptions {
         engine: fitting::engine::EngineOptions {

@@ -40,9 +40,11 @@
 //! reader and the checks of each row), [`profiles`] (the gridded view and its structure
 //! checks).
 
+mod noise;
 mod profiles;
 mod rows;
 
+pub use noise::NoiseGrid;
 pub use profiles::Profiles;
 use profiles::build_profiles;
 use rows::{check_row, read_csv};

@@ -133,6 +133,17 @@ impl Profiles {
         varies(&self.gamma_dot_t) || self.temperature_t.as_deref().is_some_and(varies)
     }
 
+    /// Whether `times` are these profiles' times (the same count, each within a relative
+    /// 1e-9): the test that two realisations, or a noise field, lie on this grid in time.
+    pub fn same_times(&self, times: &[f64]) -> bool {
+        self.times.len() == times.len()
+            && self
+                .times
+                .iter()
+                .zip(times)
+                .all(|(a, b)| (a - b).abs() <= 1e-9 * a.abs().max(1.0))
+    }
+
     /// The profiles at `times`, time `k` carrying the values, errors and flow of measured time
     /// `from[k]` (an index into [`Profiles::times`]); the time means stay those of the data.
     pub fn at_times(&self, times: Vec<f64>, from: &[usize]) -> Profiles {
