@@ -379,20 +379,11 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
     for (i, a) in r.agreement.iter().enumerate() {
         let mut row = vec![a.name.clone()];
         for (k, (v, s)) in a.values.iter().zip(&a.std_errs).enumerate() {
-            let model = r
-                .fits
-                .get(k)
-                .and_then(|f| f.params.get(i))
-                .and_then(|p| p.std_err_model);
-            row.push(match (s, model) {
+            let param = r.fits.get(k).and_then(|f| f.params.get(i));
+            row.push(match (s, param.and_then(|p| p.std_err_model)) {
                 (Some(s), Some(m)) => format!("{v:.4} +- {s:.4} (model-based {m:.4})"),
                 (Some(s), None) => format!("{v:.4} +- {s:.4}"),
-                (None, _) => match r
-                    .fits
-                    .get(k)
-                    .and_then(|f| f.params.get(i))
-                    .and_then(|p| p.at_bound)
-                {
+                (None, _) => match param.and_then(|p| p.at_bound) {
                     Some(fitting::engine::Bound::Lower) => format!("{v:.4} (at its lower bound)"),
                     Some(fitting::engine::Bound::Upper) => format!("{v:.4} (at its upper bound)"),
                     None => format!("{v:.4} (no error)"),

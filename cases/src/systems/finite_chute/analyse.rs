@@ -1,7 +1,7 @@
 //! The analysis of the finite chute's realisations: the deposit (mass fraction per bin and
 //! species, peak bin and height), the mass balance, the velocity and shear-rate profile in
 //! the mid-chute slice, the horizontal separation X_c (Fig. 41), K-S statistics between
-//! distributions, and the closed form of eq. 4.9 with the shear rate and U_avg measured in
+//! distributions ([`super::compare`]), and the closed form of eq. 4.9 with the shear rate and U_avg measured in
 //! the same run. Rules (documented in docs/validation.md, "Finite chute"):
 //!
 //! - mass fraction of species s in bin b: the mass of s settled in b over the mass of s
@@ -20,9 +20,10 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::case::FiniteChuteCase;
+use super::compare::{KsResult, ks_tests, read_measured};
 use super::record::{PROFILE_BIN, Recorder};
 pub use super::width::{SEGREGATED_R, fwhm_bins, mixing_r};
-use fitting::stats::{KsMethod, ks_two_sample, mean_std};
+use fitting::stats::mean_std;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -96,17 +97,6 @@ pub struct SpeciesDeposit {
     /// height and FWHM are those of a pile at the tray's end, not of the deposit.
     #[serde(default)]
     pub peak_at_tray_end: bool,
-}
-
-/// A two-sample K-S comparison.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct KsResult {
-    /// What was compared.
-    pub what: String,
-    /// The statistic `k` (`D`).
-    pub k: f64,
-    /// The p value.
-    pub p: f64,
 }
 
 /// The velocity profile across the flowing layer at mid-chute.
@@ -284,207 +274,6 @@ pub fn xc_series(rec: &Recorder) -> Vec<(f64, f64)> {
         .filter(|c| c[3] > 0.0)
         .map(|c| ((c[0] - t0) / span, (c[1] - c[2]) / (0.5 * c[3])))
         .collect()
-}
-
-/// Samples at the bin centres with the given counts (a binned distribution as a sample).
-fn binned_sample(centres: &[f64], counts: &[u64]) -> Vec<f64> {
-    centres
-        .iter()
-        .zip(counts)
-        .flat_map(|(&x, &c)| std::iter::repeat_n(x, c as usize))
-        .collect()
-}
-
-/// One measured species' distribution (`compare.measured`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct MeasuredSpecies {
-    /// Index of the species in the case.
-    pub species: usize,
-    /// Mass fraction per bin (bin 1 first) [%].
-    pub fraction: Vec<f64>,
-    /// Its standard error per bin [%], from a `NAME_err` column (`None`: not given).
-    pub err: Option<Vec<f64>>,
-}
-
-/// Reads a measured distribution: CSV with a header `bin,NAME,...` (species names of the
-/// case, each optionally followed anywhere by `NAME_err`, its standard error), one row per
-/// bin (1-based, the source's numbering), mass fractions in %.
-pub fn read_measured(
-    case: &FiniteChuteCase,
-    path: &Path,
-) -> Result<Vec<MeasuredSpecies>, AnalysisError> {
-    let bad = |line: usize, reason: String| AnalysisError::Measured {
-        path: path.to_path_buf(),
-        line,
-        reason,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| bad(0, e.to_string()))?;
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
-    let (hl, header) = lines.next().ok_or_else(|| bad(0, "empty file".into()))?;
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-    if cols.first() != Some(&"bin") || cols.len() < 2 {
-        return Err(bad(
-            hl + 1,
-            "header must be `bin,SPECIES,...` (species names of the case, optionally `SPECIES_err`)"
-                .into(),
-        ));
-    }
-    // (species, is the error column) of every value column
-    let mut which = Vec::new();
-    for c in &cols[1..] {
-        let (name, is_err) = match c.strip_suffix("_err") {
-            Some(n) if case.species.iter().all(|s| s.name != *c) => (n, true),
-            _ => (*c, false),
-        };
-        let s = case
-            .species
-            .iter()
-            .position(|s| s.name == name)
-            .ok_or_else(|| {
-                bad(
-                    hl + 1,
-                    format!("column `{c}` is no species of the case (nor `SPECIES_err`)"),
-                )
-            })?;
-        if which.contains(&(s, is_err)) {
-            return Err(bad(hl + 1, format!("column `{c}` is given twice")));
-        }
-        which.push((s, is_err));
-    }
-    for &(s, is_err) in &which {
-        if is_err && !which.contains(&(s, false)) {
-            return Err(bad(
-                hl + 1,
-                format!(
-                    "`{}_err` without the column `{}` it is the error of",
-                    case.species[s].name, case.species[s].name
-                ),
-            ));
-        }
-    }
-    let mut vals = vec![vec![0.0; case.bins]; which.len()];
-    let mut seen = vec![false; case.bins];
-    for (l, row) in lines {
-        let v: Vec<&str> = row.split(',').map(str::trim).collect();
-        if v.len() != cols.len() {
-            return Err(bad(
-                l + 1,
-                format!("{} values, the header has {}", v.len(), cols.len()),
-            ));
-        }
-        let b: usize = v[0]
-            .parse()
-            .ok()
-            .filter(|b| (1..=case.bins).contains(b))
-            .ok_or_else(|| bad(l + 1, format!("bin `{}` (allowed: 1..{})", v[0], case.bins)))?;
-        if std::mem::replace(&mut seen[b - 1], true) {
-            return Err(bad(l + 1, format!("bin {b} is given twice")));
-        }
-        for (k, x) in v[1..].iter().enumerate() {
-            let what = if which[k].1 {
-                "standard error"
-            } else {
-                "mass fraction"
-            };
-            let f: f64 = x
-                .parse()
-                .ok()
-                .filter(|f: &f64| f.is_finite() && *f >= 0.0)
-                .ok_or_else(|| bad(l + 1, format!("{what} `{x}` (allowed: >= 0 %)")))?;
-            vals[k][b - 1] = f;
-        }
-    }
-    let mut out = Vec::new();
-    for (k, &(s, is_err)) in which.iter().enumerate() {
-        if is_err {
-            continue;
-        }
-        let err = which
-            .iter()
-            .position(|&w| w == (s, true))
-            .map(|e| vals[e].clone());
-        out.push(MeasuredSpecies {
-            species: s,
-            fraction: vals[k].clone(),
-            err,
-        });
-    }
-    Ok(out)
-}
-
-/// The K-S comparisons: largest vs smallest species (landing x), replica 1 vs 2 per species,
-/// and each measured species against the DEM (binned, see docs/validation.md).
-pub fn ks_tests(
-    case: &FiniteChuteCase,
-    recs: &[Recorder],
-    measured: Option<&[MeasuredSpecies]>,
-) -> Vec<KsResult> {
-    let mut out = Vec::new();
-    let (big, small) = case.large_small();
-    let pool = |s: usize| -> Vec<f64> {
-        recs.iter()
-            .flat_map(|r| r.landed_x[s].iter().copied())
-            .collect()
-    };
-    let mut push = |what: String, a: &[f64], b: &[f64]| {
-        if let Ok(t) = ks_two_sample(a, b, KsMethod::Asymptotic) {
-            out.push(KsResult {
-                what,
-                k: t.statistic,
-                p: t.p_value,
-            });
-        }
-    };
-    if big != small {
-        push(
-            format!(
-                "DEM {} vs DEM {} (landing x)",
-                case.species[big].name, case.species[small].name
-            ),
-            &pool(big),
-            &pool(small),
-        );
-    }
-    if recs.len() >= 2 {
-        for (s, sp) in case.species.iter().enumerate() {
-            push(
-                format!("DEM replica 1 vs replica 2, {} (landing x)", sp.name),
-                &recs[0].landed_x[s],
-                &recs[1].landed_x[s],
-            );
-        }
-    }
-    if let Some(meas) = measured {
-        let centres = bin_centres(case);
-        for MeasuredSpecies {
-            species: s,
-            fraction: fr,
-            ..
-        } in meas
-        {
-            let dem: Vec<u64> = (0..case.bins)
-                .map(|b| recs.iter().map(|r| r.counts[b][*s]).sum())
-                .collect();
-            let n: u64 = dem.iter().sum();
-            let sum: f64 = fr.iter().sum();
-            if n == 0 || sum <= 0.0 {
-                continue;
-            }
-            let m: Vec<u64> = fr
-                .iter()
-                .map(|f| (f / sum * n as f64).round() as u64)
-                .collect();
-            push(
-                format!("DEM vs measured, {} (binned)", case.species[*s].name),
-                &binned_sample(&centres, &dem),
-                &binned_sample(&centres, &m),
-            );
-        }
-    }
-    out
 }
 
 /// The analysis of all realisations; writes `mass_fractions.csv`, `profile.csv` and
@@ -786,4 +575,57 @@ pub fn summary_text(s: &Summary) -> String {
         let _ = writeln!(t, "  K-S {}: k = {:.3}, p = {:.3}", k.what, k.k, k.p);
     }
     t
+}
+
+#[cfg(test)]
+impl Summary {
+    /// A summary of one species `name` in one replica, with the mean distribution `fraction`
+    /// [%] of `counted` spheres peaking in `peak_bin`: for the tests of what reads summaries
+    /// (the tuning, the length sweep).
+    pub(super) fn of_one_species(
+        name: &str,
+        fraction: Vec<f64>,
+        counted: u64,
+        peak_bin: usize,
+        peak_at_tray_end: bool,
+    ) -> Summary {
+        let peak = fraction.iter().copied().fold(0.0, f64::max);
+        Summary {
+            name: "t".into(),
+            length: 0.25,
+            angle: 45.0,
+            replicas: 1,
+            species: vec![SpeciesDeposit {
+                name: name.into(),
+                fraction_std: vec![0.0; fraction.len()],
+                peak_bin,
+                peak_heights: vec![peak],
+                peak_height: peak,
+                peak_height_std: 0.0,
+                fwhms: Vec::new(),
+                fwhm: f64::NAN,
+                in_bins: counted,
+                off_tray: 0,
+                left: [0; 3],
+                charged: counted,
+                peak_at_tray_end,
+                fraction,
+            }],
+            small: 0,
+            mass_balance_ok: true,
+            profile: None,
+            mixing_rs: Vec::new(),
+            mixing_r: None,
+            mixing_r_std: 0.0,
+            xc_max: None,
+            ks: vec![],
+            l_crit_eq49: None,
+            l_crit_2d: None,
+            l_crit_2d_note: None,
+            t_s: None,
+            c_dbar: (1.0, 1.0),
+            end_times: vec![],
+            steps: 0,
+        }
+    }
 }

@@ -13,6 +13,7 @@
 pub mod analyse;
 pub mod build;
 pub mod case;
+pub mod compare;
 pub mod periodic_fit;
 pub mod record;
 pub mod sweep;
@@ -214,7 +215,7 @@ impl framework::System for FiniteChute {
             else {
                 return Ok(None);
             };
-            let measured = analyse::read_measured(first.case, path)?;
+            let measured = compare::read_measured(first.case, path)?;
             let names: Vec<String> = first.case.species.iter().map(|s| s.name.clone()).collect();
             let Some(r) = tune::tune(first.key, &pts, &measured, &names) else {
                 return Ok(None);

@@ -6,8 +6,9 @@
 //! which `P(L) - P(L_max)` has fallen to 10 % of the drop, linearly interpolated between the
 //! two lengths that bracket it. The plateau must be there: where the last interval still
 //! falls by more than 10 % of the drop, the curve has not levelled inside the sweep and no
-//! L_crit is read (the longest length would otherwise always pass for the plateau). The rule is applied to each replica's peak heights (replica
-//! k of every length) and to their mean; the uncertainty is the replicas' standard deviation.
+//! L_crit is read (the longest length would otherwise always pass for the plateau). The
+//! rule is applied to each replica's peak heights (replica k of every length) and to their
+//! mean; the uncertainty is the replicas' standard deviation.
 //!
 //! A length whose distribution of any species peaks at an end bin of the tray
 //! ([`super::analyse::SpeciesDeposit::peak_at_tray_end`]: the stream reaches the far wall)
@@ -87,12 +88,10 @@ pub fn first_crossing_below(lengths: &[f64], r: &[f64], threshold: f64) -> Optio
     })
 }
 
+/// The sample standard deviation of the values found (`None` with fewer than two).
 fn std_of_found(values: &[Option<f64>]) -> Option<f64> {
     let got: Vec<f64> = values.iter().flatten().copied().collect();
-    (got.len() >= 2).then(|| {
-        let m = got.iter().sum::<f64>() / got.len() as f64;
-        (got.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (got.len() - 1) as f64).sqrt()
-    })
+    (got.len() >= 2).then(|| fitting::stats::mean_std(&got).1)
 }
 
 /// L_crit of one peak-height curve `P(L)` (lengths ascending); see the module doc.
@@ -279,48 +278,11 @@ pub fn sweep_text(r: &SweepResult) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::super::analyse::SpeciesDeposit;
     use super::*;
 
     /// A length's summary with one species of peak height `peak` (one replica).
     fn point(peak: f64, at_end: bool) -> Summary {
-        Summary {
-            name: "t".into(),
-            length: 1.0,
-            angle: 45.0,
-            replicas: 1,
-            species: vec![SpeciesDeposit {
-                name: "d6".into(),
-                fraction: vec![peak],
-                fraction_std: vec![0.0],
-                peak_bin: if at_end { 1 } else { 4 },
-                peak_heights: vec![peak],
-                peak_height: peak,
-                peak_height_std: 0.0,
-                fwhms: Vec::new(),
-                fwhm: f64::NAN,
-                in_bins: 1,
-                off_tray: 0,
-                left: [0; 3],
-                charged: 1,
-                peak_at_tray_end: at_end,
-            }],
-            small: 0,
-            mass_balance_ok: true,
-            profile: None,
-            mixing_rs: Vec::new(),
-            mixing_r: None,
-            mixing_r_std: 0.0,
-            xc_max: None,
-            ks: vec![],
-            l_crit_eq49: None,
-            l_crit_2d: None,
-            l_crit_2d_note: None,
-            t_s: None,
-            c_dbar: (1.0, 1.0),
-            end_times: vec![],
-            steps: 0,
-        }
+        Summary::of_one_species("d6", vec![peak], 1, if at_end { 1 } else { 4 }, at_end)
     }
 
     #[test]

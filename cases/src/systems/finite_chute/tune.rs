@@ -20,7 +20,8 @@
 //! A minimum at the end of the grid, or a parabola that opens downward, gives no value and
 //! says how to extend the grid.
 
-use super::analyse::{MeasuredSpecies, SpeciesDeposit, Summary};
+use super::analyse::{SpeciesDeposit, Summary};
+use super::compare::MeasuredSpecies;
 use fitting::stats::chi2_sf;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -297,7 +298,6 @@ pub fn tune_text(r: &TuneResult) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::systems::finite_chute::analyse::SpeciesDeposit;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -334,44 +334,7 @@ mod tests {
             .iter()
             .map(|&c| 100.0 * c as f64 / n as f64)
             .collect();
-        let peak = fraction.iter().copied().fold(0.0, f64::max);
-        Summary {
-            name: "t".into(),
-            length: 0.25,
-            angle: 45.0,
-            replicas: 1,
-            species: vec![SpeciesDeposit {
-                name: "d7".into(),
-                fraction_std: vec![0.0; BINS],
-                peak_bin: 4,
-                peak_heights: vec![peak],
-                peak_height: peak,
-                peak_height_std: 0.0,
-                fwhms: Vec::new(),
-                fwhm: f64::NAN,
-                in_bins: n,
-                off_tray: 0,
-                left: [0; 3],
-                charged: n,
-                peak_at_tray_end: false,
-                fraction,
-            }],
-            small: 0,
-            mass_balance_ok: true,
-            profile: None,
-            mixing_rs: Vec::new(),
-            mixing_r: None,
-            mixing_r_std: 0.0,
-            xc_max: None,
-            ks: vec![],
-            l_crit_eq49: None,
-            l_crit_2d: None,
-            l_crit_2d_note: None,
-            t_s: None,
-            c_dbar: (1.0, 1.0),
-            end_times: vec![],
-            steps: 0,
-        }
+        Summary::of_one_species("d7", fraction, n, 4, false)
     }
 
     /// The 68 % interval covers the value that generated the "measurement" in about 68 % of
@@ -431,7 +394,7 @@ mod tests {
 
     #[test]
     fn measured_files_with_errors_are_read_and_bad_ones_named() {
-        use crate::systems::finite_chute::{FINITE_CHUTE_TOML, analyse::read_measured, parse_case};
+        use crate::systems::finite_chute::{FINITE_CHUTE_TOML, compare::read_measured, parse_case};
         let case =
             parse_case(FINITE_CHUTE_TOML, std::path::Path::new("finite_chute.toml")).unwrap();
         let dir = tempfile::tempdir().unwrap();
