@@ -11,8 +11,7 @@ fn independent_realisations_select_the_same_model_and_agree() {
     // A composition-dependent segregation velocity (beta = 2, alpha = 6): every realisation
     // needs `asymmetric`. A reduced layout (10 bins, 6 times) keeps the three automatic
     // diagnoses fast. (Realisations of `diffusion_scale` with beta = 3, k_D = 0.03 on this
-    // layout split 2 : 1 between `diffusion_scale` and `asymmetric`; the replica diagnosis
-    // flags exactly that.)
+    // layout split 2 : 1 between `diffusion_scale` and `asymmetric`: the next test.)
     let truth_model = Model::from_names(&["asymmetric"]).unwrap();
     let truth = [2.0, 6.0];
     let sets: Vec<fitting::Dataset> = [31, 32, 33]
@@ -33,6 +32,7 @@ fn independent_realisations_select_the_same_model_and_agree() {
         r.selected_by_some
     );
     assert!(r.selected_by_some.is_empty(), "{:?}", r.selected_by_some);
+    assert!(r.joined.is_empty() && r.flagged.is_empty() && r.resolved.is_empty());
     assert_eq!(r.consensus_effects, vec!["asymmetric"]);
     for a in &r.agreement {
         assert!(a.agrees, "{a:?}");
@@ -53,4 +53,55 @@ fn one_dataset_is_not_a_replica_diagnosis() {
     let ds = synthesize(&Model::from_names(&["saturation"]).unwrap(), &[6.0], &s).unwrap();
     let e = diagnose_replicas(&[ds], &Model::linear(), &DiagnoseOptions::default()).unwrap_err();
     assert!(e.to_string().contains("at least 2 datasets"), "{e}");
+}
+
+#[test]
+fn a_split_between_alternatives_is_joined_on_the_consensus() {
+    // A diffusivity stronger than Savage's (diffusion_scale, beta = 3, k_D = 0.03) on the
+    // reduced layout: the greedy paths of the realisations split between `diffusion_scale`
+    // and `asymmetric` (each absorbs part of the other), so neither is selected by all. The
+    // joint round refits both on the (empty) consensus in every realisation: the truth is
+    // accepted by all and joins; what is left is flagged or resolved, never dropped silently.
+    let truth_model = Model::from_names(&["diffusion_scale"]).unwrap();
+    let truth = [3.0, 0.03];
+    let sets: Vec<fitting::Dataset> = [31, 32, 33]
+        .iter()
+        .map(|&seed| {
+            let mut s = SynthSpec::reference_layout(&format!("syn-split-{seed}"), seed);
+            s.gamma_dot = vec![20.0; 10];
+            s.times = (1..=6).map(|i| 40.0 * i as f64).collect();
+            synthesize(&truth_model, &truth, &s).unwrap()
+        })
+        .collect();
+    let r = diagnose_replicas(&sets, &Model::linear(), &DiagnoseOptions::default()).unwrap();
+    let own: Vec<Vec<String>> = r.runs.iter().map(fitting::replicas::selected).collect();
+    assert!(
+        !r.selected_by_some.is_empty(),
+        "the realisations no longer split: {own:?}"
+    );
+    assert!(
+        r.consensus_effects.contains(&"diffusion_scale".to_string()),
+        "{:?}",
+        r.consensus_effects
+    );
+    assert!(
+        r.joined.iter().any(|j| j.name == "diffusion_scale"),
+        "{:?}",
+        r.joined
+    );
+    for j in &r.joined {
+        assert_eq!(j.delta_aic.len(), 3);
+        assert!(j.delta_aic.iter().all(|d| *d <= -10.0), "{j:?}");
+    }
+    // Every disputed candidate ends joined, flagged or resolved.
+    for (name, _) in &r.selected_by_some {
+        let placed = r.joined.iter().any(|j| &j.name == name)
+            || r.flagged.iter().any(|(f, _)| f == name)
+            || r.resolved.contains(name);
+        assert!(placed, "{name}");
+    }
+    assert_eq!(
+        r.reproducible,
+        r.flagged.is_empty() && r.agreement.iter().all(|a| a.agrees)
+    );
 }

@@ -14,7 +14,17 @@
 //! 3. refits that consensus model on every replica (the consensus measurement: a component of
 //!    the measurement model, flow, boundary bins or layering, changes from the start only where
 //!    every replica's diagnosis changed it the same way);
-//! 4. compares the fitted parameters across replicas: for every pair the difference over its
+//! 4. **joins** the disputed candidates (those selected by some) in a joint round: each is
+//!    refitted on top of the consensus in every replica, on the full model and judged by the
+//!    same rule; the one accepted by every replica with the lowest summed `delta AIC` joins
+//!    the consensus, and the round repeats until none is accepted by all. Greedy paths that
+//!    reach the same physics by different members of a family (one replica takes
+//!    `measured_diffusion` first, the others `kinetic_diffusion`: two forms of the
+//!    diffusivity, each of which makes the other redundant) leave neither in the intersection
+//!    of step 2, although every replica would accept either on the consensus; the joint round
+//!    puts one back. What some replicas still accept on the final consensus stays **flagged**
+//!    (with how many), what none accepts there any more is listed as resolved;
+//! 5. compares the fitted parameters across replicas: for every pair the difference over its
 //!    standard error `z = (p_a - p_b) / sqrt(se_a^2 + se_b^2)` (the reported standard errors:
 //!    correlation-robust, [`crate::robust`]; `|z|` with the model-based ones is kept beside it);
 //!    the parameter **agrees** when every pair has `|z| <= 1.96` (the two 95 % intervals are
@@ -121,7 +131,17 @@ pub struct ReplicaDiagnosis {
     pub selected_by_all: Vec<String>,
     /// Those selected by some replicas only, with the number that did.
     pub selected_by_some: Vec<(String, usize)>,
-    /// The consensus model's effects (the start model plus the effects selected by all).
+    /// The candidates the joint round added to the consensus (accepted on top of it by
+    /// every replica), in order.
+    pub joined: Vec<Joined>,
+    /// The disputed candidates that some replicas, not all, still accept on top of the final
+    /// consensus, with the number that do: the part of the diagnosis that is not reproducible.
+    pub flagged: Vec<(String, usize)>,
+    /// The disputed candidates that no replica accepts on top of the final consensus (another
+    /// member of their family joined, or the consensus already carries what they absorbed).
+    pub resolved: Vec<String>,
+    /// The consensus model's effects (the start model, the effects selected by all and those
+    /// joined).
     pub consensus_effects: Vec<String>,
     /// The consensus measurement model.
     pub consensus_measurement: Measurement,
@@ -129,8 +149,21 @@ pub struct ReplicaDiagnosis {
     pub fits: Vec<Fit>,
     /// Its parameters across the replicas.
     pub agreement: Vec<ParamAgreement>,
-    /// Whether every replica's diagnosis selected the same set, and every parameter agrees.
+    /// Whether no candidate is flagged on the final consensus and every parameter agrees.
     pub reproducible: bool,
+}
+
+/// A candidate the joint round added to the consensus.
+#[derive(Debug, Clone, Serialize)]
+pub struct Joined {
+    /// Its name (an effect of the library or a measurement artefact).
+    pub name: String,
+    /// Whether it is a measurement artefact.
+    pub artefact: bool,
+    /// Its `delta AIC` on top of the consensus in each replica, by the options' rule.
+    pub delta_aic: Vec<f64>,
+    /// The refit's `chi2_red` in each replica.
+    pub chi2_red: Vec<f64>,
 }
 
 impl ReplicaDiagnosis {
@@ -148,6 +181,9 @@ impl ReplicaDiagnosis {
             })).collect::<Vec<_>>(),
             "selected_by_all": self.selected_by_all,
             "selected_by_some": self.selected_by_some,
+            "joined": self.joined,
+            "flagged": self.flagged,
+            "resolved": self.resolved,
             "consensus_effects": self.consensus_effects,
             "consensus_measurement": self.consensus_measurement,
             "fits": self.fits.iter().map(Fit::to_json).collect::<Vec<_>>(),
@@ -342,7 +378,6 @@ pub fn diagnose_replicas(
             names.push(e.clone());
         }
     }
-    let consensus_model = opts.library.model(&names)?;
     let start = opts.fit.measurement;
     let finals: Vec<Measurement> = runs.iter().map(|r| r.final_fit().measurement).collect();
     let same = |f: &dyn Fn(&Measurement) -> bool| finals.iter().all(f);
@@ -358,15 +393,9 @@ pub fn diagnose_replicas(
             meas.layering = first.layering;
         }
     }
-    let fit_opts = crate::fit::FitOptions {
-        measurement: meas,
-        ..opts.fit.clone()
-    };
-    let fits: Vec<Fit> = datasets
-        .iter()
-        .zip(&profiles)
-        .map(|(d, p)| fit_with_starts(d, p, &consensus_model, &Starts::default(), &fit_opts))
-        .collect::<Result<_, _>>()?;
+    let disputed: Vec<String> = by_some.iter().map(|(n, _)| n.clone()).collect();
+    let joint = join_disputed(datasets, &profiles, names, meas, &disputed, opts)?;
+    let (consensus_model, meas, fits) = (joint.model, joint.measurement, joint.fits);
     let agreement: Vec<ParamAgreement> = fits[0]
         .params
         .iter()
@@ -376,18 +405,146 @@ pub fn diagnose_replicas(
             agreement(&p0.name, &est)
         })
         .collect();
-    let reproducible = by_some.is_empty() && agreement.iter().all(|a| a.agrees);
+    let reproducible = joint.flagged.is_empty() && agreement.iter().all(|a| a.agrees);
     Ok(ReplicaDiagnosis {
         datasets: datasets.iter().map(|d| d.name.clone()).collect(),
         runs,
         selected_by_all: by_all,
         selected_by_some: by_some,
+        joined: joint.joined,
+        flagged: joint.flagged,
+        resolved: joint.resolved,
         consensus_effects: effect_list(&consensus_model),
         consensus_measurement: meas,
         fits,
         agreement,
         reproducible,
     })
+}
+
+/// The consensus after the joint round of [`diagnose_replicas`].
+struct Joint {
+    model: Model,
+    measurement: Measurement,
+    fits: Vec<Fit>,
+    joined: Vec<Joined>,
+    flagged: Vec<(String, usize)>,
+    resolved: Vec<String>,
+}
+
+/// The joint round (step 4 of the module docs): starting from the consensus `names` under
+/// `meas`, adds the disputed candidate every replica accepts (lowest summed `delta AIC`)
+/// until none is, and refits the consensus on every replica.
+fn join_disputed(
+    datasets: &[Dataset],
+    profiles: &[Profiles],
+    mut names: Vec<String>,
+    mut meas: Measurement,
+    disputed: &[String],
+    opts: &DiagnoseOptions,
+) -> Result<Joint, FitError> {
+    let n = datasets.len();
+    // Each replica's options: its own noise, every candidate refitted on the full model.
+    let per_replica: Vec<DiagnoseOptions> = (0..n)
+        .map(|i| {
+            let mut o = opts.clone();
+            o.fit.noise = noise_against_others(profiles, i).map(std::sync::Arc::new);
+            o.refine_all = true;
+            o
+        })
+        .collect();
+    let mut joined = Vec::new();
+    // The artefacts joined (the measurement carries them; the model takes the effects).
+    let mut artefacts: Vec<String> = Vec::new();
+    loop {
+        let model = opts.library.model(&names)?;
+        let fits: Vec<Fit> = (0..n)
+            .map(|i| {
+                let o = crate::fit::FitOptions {
+                    measurement: meas,
+                    ..per_replica[i].fit.clone()
+                };
+                fit_with_starts(&datasets[i], &profiles[i], &model, &Starts::default(), &o)
+            })
+            .collect::<Result<_, _>>()?;
+        // The disputed candidates not yet in the consensus (artefacts already on are not
+        // tried again by the diagnosis).
+        let open: Vec<String> = disputed
+            .iter()
+            .filter(|d| !names.contains(d) && !artefacts.contains(d))
+            .cloned()
+            .collect();
+        let finish = |fits: Vec<Fit>, flagged: Vec<(String, usize)>, resolved: Vec<String>| {
+            Ok::<Joint, FitError>(Joint {
+                model: model.clone(),
+                measurement: meas,
+                fits,
+                joined: joined.clone(),
+                flagged,
+                resolved,
+            })
+        };
+        if open.is_empty() {
+            return finish(fits, Vec::new(), Vec::new());
+        }
+        // Every open candidate on top of the consensus, in every replica.
+        let mut per_name: Vec<Vec<Option<crate::diagnose::Candidate>>> =
+            vec![vec![None; n]; open.len()];
+        for i in 0..n {
+            let o = DiagnoseOptions {
+                library: opts.library.only(&open),
+                ..per_replica[i].clone()
+            };
+            let d = crate::diagnose::diagnose_fitted(
+                &datasets[i],
+                &profiles[i],
+                &model,
+                fits[i].clone(),
+                &o,
+            )?;
+            for c in d.candidates {
+                if let Some(k) = open.iter().position(|e| *e == c.effect) {
+                    per_name[k][i] = Some(c);
+                }
+            }
+        }
+        let takes = |c: &Option<crate::diagnose::Candidate>| {
+            c.as_ref()
+                .is_some_and(|c| c.accepted && c.refused.is_none())
+        };
+        let best = (0..open.len())
+            .filter(|&k| per_name[k].iter().all(takes))
+            .map(|k| {
+                let sum: f64 = per_name[k].iter().flatten().map(|c| c.delta_aic).sum();
+                (k, sum)
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((k, _)) = best else {
+            let mut flagged: Vec<(String, usize)> = Vec::new();
+            let mut resolved = Vec::new();
+            for (name, cands) in open.iter().zip(&per_name) {
+                match cands.iter().filter(|c| takes(c)).count() {
+                    0 => resolved.push(name.clone()),
+                    m => flagged.push((name.clone(), m)),
+                }
+            }
+            flagged.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+            return finish(fits, flagged, resolved);
+        };
+        let cands: Vec<&crate::diagnose::Candidate> = per_name[k].iter().flatten().collect();
+        joined.push(Joined {
+            name: open[k].clone(),
+            artefact: cands[0].artefact,
+            delta_aic: cands.iter().map(|c| c.delta_aic).collect(),
+            chi2_red: cands.iter().map(|c| c.fit.chi2_red).collect(),
+        });
+        if cands[0].artefact {
+            meas = cands[0].measurement;
+            artefacts.push(open[k].clone());
+        } else {
+            names.push(open[k].clone());
+        }
+    }
 }
 
 #[cfg(test)]

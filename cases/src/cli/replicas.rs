@@ -161,7 +161,7 @@ fn onset_report(r: &ReplicaDiagnosis, on: &[Onsets]) -> String {
         "model / DEM".into(),
         "closed-form t_S [s] (95 %)".into(),
     ]];
-    for (name, o) in r.datasets.iter().zip(on) {
+    for (name, o) in labels(r).iter().zip(on) {
         let dem = match (o.dem_t95, o.dem_t95_err) {
             (Some(t), Some(e)) => format!(
                 "{t:.3} +- {e:.3}{}",
@@ -209,7 +209,7 @@ fn onset_report(r: &ReplicaDiagnosis, on: &[Onsets]) -> String {
             )
         })
     };
-    for (name, o) in r.datasets.iter().zip(on) {
+    for (name, o) in labels(r).iter().zip(on) {
         let c = &o.compared;
         let ratio = match (&c.model, &c.dem) {
             (Some(m), Some(d)) if d.t95 > 0.0 => format!("{:.3}", m.t95 / d.t95),
@@ -314,6 +314,27 @@ pub(crate) fn run(
     Ok(())
 }
 
+/// The realisations' names in the tables: the dataset names, numbered where they repeat (the
+/// replicas of one case share its name).
+fn labels(r: &ReplicaDiagnosis) -> Vec<String> {
+    let unique = r
+        .datasets
+        .iter()
+        .enumerate()
+        .all(|(i, a)| !r.datasets[..i].contains(a));
+    r.datasets
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            if unique {
+                n.clone()
+            } else {
+                format!("{i}: {n}")
+            }
+        })
+        .collect()
+}
+
 /// The readable report of a replica diagnosis.
 pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
     let mut out = format!(
@@ -328,7 +349,7 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
         "RMSE".into(),
         "verdict".into(),
     ]];
-    for (name, run) in r.datasets.iter().zip(&r.runs) {
+    for (name, run) in labels(r).iter().zip(&r.runs) {
         let f = run.final_fit();
         rows.push(vec![
             name.clone(),
@@ -356,9 +377,39 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
             .map(|(e, n)| format!("{e} ({n} of {})", r.datasets.len()))
             .collect();
         out.push_str(&format!(
-            "selected by some only (not reproducible, left out of the consensus): {}\n",
+            "selected by some only (tried again on the consensus, below): {}\n",
             list.join(", ")
         ));
+    }
+    let n = r.datasets.len();
+    for j in &r.joined {
+        let d: Vec<String> = j.delta_aic.iter().map(|d| format!("{d:.1}")).collect();
+        out.push_str(&format!(
+            "joined the consensus: {} (accepted on it by all {n}; delta AIC {})\n",
+            j.name,
+            d.join(", ")
+        ));
+    }
+    if !r.selected_by_some.is_empty() {
+        let flagged: Vec<String> = r
+            .flagged
+            .iter()
+            .map(|(e, k)| format!("{e} ({k} of {n})"))
+            .collect();
+        out.push_str(&format!(
+            "on the consensus, still accepted by some only (not reproducible): {}\n",
+            if flagged.is_empty() {
+                "none".to_string()
+            } else {
+                flagged.join(", ")
+            }
+        ));
+        if !r.resolved.is_empty() {
+            out.push_str(&format!(
+                "on the consensus, accepted by none: {}\n",
+                r.resolved.join(", ")
+            ));
+        }
     }
     out.push_str(&format!(
         "consensus model `{}`, flow {:?}, boundary bins {:?}, layering {}\n\n",
@@ -368,7 +419,7 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
         r.consensus_measurement.layering
     ));
     let mut head = vec!["parameter".to_string()];
-    head.extend(r.datasets.iter().cloned());
+    head.extend(labels(r));
     head.extend([
         "max |z|".into(),
         "max |z| model-based".into(),
@@ -415,12 +466,13 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
         row
     });
     out.push_str(&table(&rows));
-    for (name, f) in r.datasets.iter().zip(&r.fits) {
+    for (name, f) in labels(r).iter().zip(&r.fits) {
         out.push_str(&format!("{name}: {}\n", covariance_line(f)));
     }
     out.push_str(&format!(
-        "\nreproducible: {} (the same selection in every realisation and every parameter \
-         consistent at 95 %: |z| <= 1.96 for every pair)\n",
+        "\nreproducible: {} (yes requires that no candidate is accepted on the consensus by \
+         some realisations only and that every parameter is consistent at 95 %: |z| <= 1.96 \
+         for every pair)\n",
         if r.reproducible { "yes" } else { "no" }
     ));
     out

@@ -111,6 +111,18 @@ impl Library {
         self
     }
 
+    /// The entries of this library named in `names` (in the library's order).
+    pub fn only(&self, names: &[String]) -> Library {
+        Library {
+            entries: self
+                .entries
+                .iter()
+                .filter(|(n, _)| names.contains(n))
+                .cloned()
+                .collect(),
+        }
+    }
+
     /// The effect names, in order.
     pub fn names(&self) -> Vec<String> {
         self.entries.iter().map(|(n, _)| n.clone()).collect()
@@ -165,6 +177,10 @@ pub struct DiagnoseOptions {
     pub refuse_unidentified: bool,
     /// The evidence a candidate is accepted by ([`crate::evidence`]); both are reported.
     pub evidence: crate::evidence::EvidenceRule,
+    /// Fit every candidate on the full model (no coarse first stage that only the competitors
+    /// of the best leave): every candidate's acceptance is then that of its full refit, as a
+    /// comparison of candidates across datasets needs ([`crate::replicas`]). Default `false`.
+    pub refine_all: bool,
 }
 
 impl Default for DiagnoseOptions {
@@ -178,6 +194,7 @@ impl Default for DiagnoseOptions {
             adequate_chi2_red: 1.5,
             refuse_unidentified: true,
             evidence: crate::evidence::EvidenceRule::Independent,
+            refine_all: false,
         }
     }
 }
@@ -361,7 +378,7 @@ pub fn diagnose_fitted(
     // Every candidate is first fitted on the coarse model only (its statistics the full
     // model's at the coarse minimum); only those that can still compete are refined on the
     // full model ([`refine_competitors`]).
-    let staged = opts.fit.coarse_solver.is_some();
+    let staged = opts.fit.coarse_solver.is_some() && !opts.refine_all;
     let stage_opts = |o: &FitOptions| -> FitOptions {
         let mut o = o.clone();
         if staged {

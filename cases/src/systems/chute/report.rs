@@ -93,11 +93,16 @@ pub struct ReplicaFacts {
     pub selected_by_all: Vec<String>,
     /// Those selected by some replicas only, with how many.
     pub selected_by_some: Vec<(String, usize)>,
+    /// Those the joint round added to the consensus (accepted on it by every replica).
+    pub joined: Vec<String>,
+    /// Those some replicas, not all, still accept on top of the final consensus.
+    pub flagged: Vec<(String, usize)>,
     /// Per replica: what its own diagnosis selected, its final `chi2_red` and verdict.
     pub per_replica: Vec<(Vec<String>, f64, String)>,
     /// The consensus model's parameters across the replicas.
     pub agreement: Vec<fitting::replicas::ParamAgreement>,
-    /// Same selection everywhere and every parameter agreeing within its intervals.
+    /// Nothing flagged on the final consensus and every parameter agreeing within its
+    /// intervals.
     pub reproducible: bool,
 }
 
@@ -106,6 +111,8 @@ impl ReplicaFacts {
         ReplicaFacts {
             selected_by_all: r.selected_by_all.clone(),
             selected_by_some: r.selected_by_some.clone(),
+            joined: r.joined.iter().map(|j| j.name.clone()).collect(),
+            flagged: r.flagged.clone(),
             per_replica: r
                 .runs
                 .iter()
@@ -130,20 +137,34 @@ impl ReplicaFacts {
                 v.join(", ")
             }
         };
+        let n = self.per_replica.len();
+        let counted = |v: &[(String, usize)]| -> String {
+            let v: Vec<String> = v.iter().map(|(e, k)| format!("{e} ({k} of {n})")).collect();
+            v.join(", ")
+        };
         let mut s = format!(
-            "replica diagnosis ({} realisations, each on its own): selected by all: {}",
-            self.per_replica.len(),
+            "replica diagnosis ({n} realisations, each on its own): selected by all: {}",
             list(&self.selected_by_all)
         );
         if !self.selected_by_some.is_empty() {
-            let some: Vec<String> = self
-                .selected_by_some
-                .iter()
-                .map(|(e, k)| format!("{e} ({k} of {})", self.per_replica.len()))
-                .collect();
-            s.push_str(&format!("; by some only: {}", some.join(", ")));
+            s.push_str(&format!(
+                "; by some only: {}",
+                counted(&self.selected_by_some)
+            ));
         }
         s.push('\n');
+        if !self.selected_by_some.is_empty() {
+            s.push_str(&format!(
+                "  joined the consensus (accepted on it by all {n}): {}; still accepted by some \
+                 only: {}\n",
+                list(&self.joined),
+                if self.flagged.is_empty() {
+                    "none".to_string()
+                } else {
+                    counted(&self.flagged)
+                }
+            ));
+        }
         for p in &self.agreement {
             s.push_str(&format!(
                 "  {}: {} across the replicas{}\n",
@@ -161,8 +182,8 @@ impl ReplicaFacts {
         s.push_str(if self.reproducible {
             "  the diagnosis is reproducible across the realisations\n"
         } else {
-            "  the diagnosis is NOT reproducible across the realisations: trust only what all \
-             selected (replicas.json)\n"
+            "  the diagnosis is NOT reproducible across the realisations: trust only the \
+             consensus (replicas.json)\n"
         });
         s
     }
