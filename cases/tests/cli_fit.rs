@@ -307,6 +307,10 @@ fn diagnose_replicas_out_writes_the_document_and_every_realisations_models() {
         serde_json::from_str(&std::fs::read_to_string(out.join("diagnosis.json")).unwrap())
             .unwrap();
     assert_eq!(written, v, "diagnosis.json is the document --json prints");
+    // identical data: nothing disputed, so the joint round has nothing to join or flag
+    for key in ["joined", "flagged", "resolved"] {
+        assert_eq!(v[key], serde_json::json!([]), "{key}: {}", v[key]);
+    }
     let rows = |p: &Path| std::fs::read_to_string(p).unwrap();
     for k in 0..2 {
         for m in ["model_start.csv", "model_final.csv", "model_consensus.csv"] {
