@@ -194,6 +194,9 @@ pub struct Fit {
     pub chi2_p_value: f64,
     /// Root-mean-square misfit in units of `c`.
     pub rmse: f64,
+    /// Root mean square of the stated errors `c_err` over the fitted values: the RMSE a model
+    /// that is exactly right reaches in expectation, the floor under `rmse` on these data.
+    pub rms_err: f64,
     /// Akaike information criterion.
     pub aic: f64,
     /// Bayesian information criterion.
@@ -319,6 +322,7 @@ impl Fit {
             "chi2": self.chi2,
             "chi2_red": self.chi2_red,
             "rmse": self.rmse,
+            "rms_err": self.rms_err,
             "aic": self.aic,
             "bic": self.bic,
             "predictions": self.predictions,
@@ -555,6 +559,7 @@ fn summarise(
         chi2_red: raw.chi2 / dof,
         chi2_p_value: chi2_sf(raw.chi2, dof),
         rmse: (sq / n as f64).sqrt(),
+        rms_err: (sigma.iter().map(|s| s * s).sum::<f64>() / sigma.len().max(1) as f64).sqrt(),
         aic: m2ll + 2.0 * k as f64,
         bic: m2ll + k as f64 * (n as f64).ln(),
         n_points: n,

@@ -121,6 +121,9 @@ pub struct Analysis {
     pub steps: Vec<fitting::diagnose::Step>,
     /// RMSE of `c` of the final model.
     pub final_rmse: f64,
+    /// Root mean square of the stated errors over the values it compares: the RMSE a model
+    /// within the noise reaches.
+    pub final_rms_err: f64,
     /// Measurement artefacts the diagnosis named (accepted or not), with `delta AIC`.
     pub artefacts: Vec<(String, f64, bool)>,
     /// Like-for-like onset: DEM `t_95` of IS over the model's `t_95` (1D solver).
@@ -410,6 +413,7 @@ pub fn analyse(
         bins_compared: (final_fit.observed_bins.len(), binning.bins),
         steps: auto.steps.clone(),
         final_rmse: final_fit.rmse,
+        final_rms_err: final_fit.rms_err,
         artefacts,
         onset_ratio,
         closed_form_over_dem,
@@ -513,6 +517,17 @@ pub fn summary_text(a: &Analysis) -> String {
         a.bins_compared.1,
         if a.measurement.layering { ", layering term" } else { "" },
         a.final_rmse
+    ));
+    s.push_str(&format!(
+        "  the stated errors over the compared values: RMS {:.4}, the RMSE a model within the \
+         noise reaches{}\n",
+        a.final_rms_err,
+        if a.final_rmse <= 1.1 * a.final_rms_err {
+            " (this RMSE is at that floor: lower it with less noise (wider bins, replicas), \
+             not with another effect)"
+        } else {
+            ""
+        }
     ));
     s.push_str("  error history (diagnose --auto):\n");
     for (i, st) in a.steps.iter().enumerate() {
