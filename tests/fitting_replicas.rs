@@ -6,23 +6,29 @@ use continuum::Model;
 use fitting::synth::{SynthSpec, synthesize};
 use fitting::{DiagnoseOptions, diagnose_replicas};
 
+/// Three seeded realisations (seeds 31-33) of `effect` at `truth` on the reduced layout: 10
+/// bins at a uniform shear rate of 20 1/s, 6 times, noise at the stated level.
+fn realisations(effect: &str, truth: &[f64], name: &str) -> Vec<fitting::Dataset> {
+    let model = Model::from_names(&[effect]).unwrap();
+    [31, 32, 33]
+        .iter()
+        .map(|&seed| {
+            let mut s = SynthSpec::reference_layout(&format!("{name}-{seed}"), seed);
+            s.gamma_dot = vec![20.0; 10];
+            s.times = (1..=6).map(|i| 40.0 * i as f64).collect();
+            synthesize(&model, truth, &s).unwrap()
+        })
+        .collect()
+}
+
 #[test]
 fn independent_realisations_select_the_same_model_and_agree() {
     // A composition-dependent segregation velocity (beta = 2, alpha = 6): every realisation
     // needs `asymmetric`. A reduced layout (10 bins, 6 times) keeps the three automatic
     // diagnoses fast. (Realisations of `diffusion_scale` with beta = 3, k_D = 0.03 on this
     // layout split 2 : 1 between `diffusion_scale` and `asymmetric`: the next test.)
-    let truth_model = Model::from_names(&["asymmetric"]).unwrap();
     let truth = [2.0, 6.0];
-    let sets: Vec<fitting::Dataset> = [31, 32, 33]
-        .iter()
-        .map(|&seed| {
-            let mut s = SynthSpec::reference_layout(&format!("syn-replica-{seed}"), seed);
-            s.gamma_dot = vec![20.0; 10];
-            s.times = (1..=6).map(|i| 40.0 * i as f64).collect();
-            synthesize(&truth_model, &truth, &s).unwrap()
-        })
-        .collect();
+    let sets = realisations("asymmetric", &truth, "syn-replica");
     let r = diagnose_replicas(&sets, &Model::linear(), &DiagnoseOptions::default()).unwrap();
     assert_eq!(r.datasets.len(), 3);
     assert_eq!(
@@ -62,17 +68,7 @@ fn a_split_between_alternatives_is_joined_on_the_consensus() {
     // and `asymmetric` (each absorbs part of the other), so neither is selected by all. The
     // joint round refits both on the (empty) consensus in every realisation: the truth is
     // accepted by all and joins; what is left is flagged or resolved, never dropped silently.
-    let truth_model = Model::from_names(&["diffusion_scale"]).unwrap();
-    let truth = [3.0, 0.03];
-    let sets: Vec<fitting::Dataset> = [31, 32, 33]
-        .iter()
-        .map(|&seed| {
-            let mut s = SynthSpec::reference_layout(&format!("syn-split-{seed}"), seed);
-            s.gamma_dot = vec![20.0; 10];
-            s.times = (1..=6).map(|i| 40.0 * i as f64).collect();
-            synthesize(&truth_model, &truth, &s).unwrap()
-        })
-        .collect();
+    let sets = realisations("diffusion_scale", &[3.0, 0.03], "syn-split");
     let r = diagnose_replicas(&sets, &Model::linear(), &DiagnoseOptions::default()).unwrap();
     let own: Vec<Vec<String>> = r.runs.iter().map(fitting::replicas::selected).collect();
     assert!(
