@@ -360,12 +360,15 @@ pub fn diagnose_replicas(
         .iter()
         .map(|d| d.profiles())
         .collect::<Result<_, _>>()?;
+    let noise: Vec<Option<std::sync::Arc<NoiseGrid>>> = (0..datasets.len())
+        .map(|i| noise_against_others(&profiles, i).map(std::sync::Arc::new))
+        .collect();
     let runs: Vec<AutoDiagnosis> = datasets
         .iter()
-        .enumerate()
-        .map(|(i, d)| {
+        .zip(&noise)
+        .map(|(d, noise)| {
             let mut o = opts.clone();
-            o.fit.noise = noise_against_others(&profiles, i).map(std::sync::Arc::new);
+            o.fit.noise = noise.clone();
             diagnose_auto(d, model, &o)
         })
         .collect::<Result<_, _>>()?;
@@ -394,7 +397,7 @@ pub fn diagnose_replicas(
         }
     }
     let disputed: Vec<String> = by_some.iter().map(|(n, _)| n.clone()).collect();
-    let joint = join_disputed(datasets, &profiles, names, meas, &disputed, opts)?;
+    let joint = join_disputed(datasets, &profiles, &noise, (names, meas), &disputed, opts)?;
     let (consensus_model, meas, fits) = (joint.model, joint.measurement, joint.fits);
     let agreement: Vec<ParamAgreement> = fits[0]
         .params
@@ -433,22 +436,23 @@ struct Joint {
 }
 
 /// The joint round (step 4 of the module docs): starting from the consensus `names` under
-/// `meas`, adds the disputed candidate every replica accepts (lowest summed `delta AIC`)
+/// `meas`, each replica with its `noise` against the others, adds the disputed candidate every replica accepts (lowest summed `delta AIC`)
 /// until none is, and refits the consensus on every replica.
 fn join_disputed(
     datasets: &[Dataset],
     profiles: &[Profiles],
-    mut names: Vec<String>,
-    mut meas: Measurement,
+    noise: &[Option<std::sync::Arc<NoiseGrid>>],
+    (mut names, mut meas): (Vec<String>, Measurement),
     disputed: &[String],
     opts: &DiagnoseOptions,
 ) -> Result<Joint, FitError> {
     let n = datasets.len();
     // Each replica's options: its own noise, every candidate refitted on the full model.
-    let per_replica: Vec<DiagnoseOptions> = (0..n)
-        .map(|i| {
+    let per_replica: Vec<DiagnoseOptions> = noise
+        .iter()
+        .map(|noise| {
             let mut o = opts.clone();
-            o.fit.noise = noise_against_others(profiles, i).map(std::sync::Arc::new);
+            o.fit.noise = noise.clone();
             o.refine_all = true;
             o
         })
