@@ -154,6 +154,7 @@ fn onsets(
 }
 
 fn onset_report(r: &ReplicaDiagnosis, on: &[Onsets]) -> String {
+    let labels = labels(r);
     let mut rows = vec![vec![
         "replica".to_string(),
         "DEM t_95 of IS [s]".into(),
@@ -161,7 +162,7 @@ fn onset_report(r: &ReplicaDiagnosis, on: &[Onsets]) -> String {
         "model / DEM".into(),
         "closed-form t_S [s] (95 %)".into(),
     ]];
-    for (name, o) in labels(r).iter().zip(on) {
+    for (name, o) in labels.iter().zip(on) {
         let dem = match (o.dem_t95, o.dem_t95_err) {
             (Some(t), Some(e)) => format!(
                 "{t:.3} +- {e:.3}{}",
@@ -209,7 +210,7 @@ fn onset_report(r: &ReplicaDiagnosis, on: &[Onsets]) -> String {
             )
         })
     };
-    for (name, o) in labels(r).iter().zip(on) {
+    for (name, o) in labels.iter().zip(on) {
         let c = &o.compared;
         let ratio = match (&c.model, &c.dem) {
             (Some(m), Some(d)) if d.t95 > 0.0 => format!("{:.3}", m.t95 / d.t95),
@@ -349,7 +350,8 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
         "RMSE".into(),
         "verdict".into(),
     ]];
-    for (name, run) in labels(r).iter().zip(&r.runs) {
+    let labels = labels(r);
+    for (name, run) in labels.iter().zip(&r.runs) {
         let f = run.final_fit();
         rows.push(vec![
             name.clone(),
@@ -368,40 +370,33 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
             r.selected_by_all.join(", ")
         }
     ));
+    let n = r.datasets.len();
+    let counted = |v: &[(String, usize)]| -> String {
+        let v: Vec<String> = v.iter().map(|(e, k)| format!("{e} ({k} of {n})")).collect();
+        v.join(", ")
+    };
     if r.selected_by_some.is_empty() {
+        // nothing disputed: the joint round had nothing to join, flag or resolve
         out.push_str("selected by some only: none\n");
     } else {
-        let list: Vec<String> = r
-            .selected_by_some
-            .iter()
-            .map(|(e, n)| format!("{e} ({n} of {})", r.datasets.len()))
-            .collect();
         out.push_str(&format!(
             "selected by some only (tried again on the consensus, below): {}\n",
-            list.join(", ")
+            counted(&r.selected_by_some)
         ));
-    }
-    let n = r.datasets.len();
-    for j in &r.joined {
-        let d: Vec<String> = j.delta_aic.iter().map(|d| format!("{d:.1}")).collect();
-        out.push_str(&format!(
-            "joined the consensus: {} (accepted on it by all {n}; delta AIC {})\n",
-            j.name,
-            d.join(", ")
-        ));
-    }
-    if !r.selected_by_some.is_empty() {
-        let flagged: Vec<String> = r
-            .flagged
-            .iter()
-            .map(|(e, k)| format!("{e} ({k} of {n})"))
-            .collect();
+        for j in &r.joined {
+            let d: Vec<String> = j.delta_aic.iter().map(|d| format!("{d:.1}")).collect();
+            out.push_str(&format!(
+                "joined the consensus: {} (accepted on it by all {n}; delta AIC {})\n",
+                j.name,
+                d.join(", ")
+            ));
+        }
         out.push_str(&format!(
             "on the consensus, still accepted by some only (not reproducible): {}\n",
-            if flagged.is_empty() {
+            if r.flagged.is_empty() {
                 "none".to_string()
             } else {
-                flagged.join(", ")
+                counted(&r.flagged)
             }
         ));
         if !r.resolved.is_empty() {
@@ -419,7 +414,7 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
         r.consensus_measurement.layering
     ));
     let mut head = vec!["parameter".to_string()];
-    head.extend(labels(r));
+    head.extend(labels.iter().cloned());
     head.extend([
         "max |z|".into(),
         "max |z| model-based".into(),
@@ -466,7 +461,7 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
         row
     });
     out.push_str(&table(&rows));
-    for (name, f) in labels(r).iter().zip(&r.fits) {
+    for (name, f) in labels.iter().zip(&r.fits) {
         out.push_str(&format!("{name}: {}\n", covariance_line(f)));
     }
     out.push_str(&format!(

@@ -146,14 +146,13 @@ impl ReplicaFacts {
             "replica diagnosis ({n} realisations, each on its own): selected by all: {}",
             list(&self.selected_by_all)
         );
-        if !self.selected_by_some.is_empty() {
+        if self.selected_by_some.is_empty() {
+            s.push('\n');
+        } else {
             s.push_str(&format!(
-                "; by some only: {}",
+                "; by some only: {}\n",
                 counted(&self.selected_by_some)
             ));
-        }
-        s.push('\n');
-        if !self.selected_by_some.is_empty() {
             s.push_str(&format!(
                 "  joined the consensus (accepted on it by all {n}): {}; still accepted by some \
                  only: {}\n",
