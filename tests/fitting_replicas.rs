@@ -101,3 +101,77 @@ fn a_split_between_alternatives_is_joined_on_the_consensus() {
         r.flagged.is_empty() && r.agreement.iter().all(|a| a.agrees)
     );
 }
+
+/// Four seeded realisations (seeds 31-34) on the reduced layout with the noise `scale` times
+/// the stated level; the first `plain` of them are of `asymmetric` alone (beta = 2,
+/// alpha = 6), the rest of `asymmetric + mixture_diffusion` (no parameter of its own).
+fn mixed_set(plain: usize, scale: f64) -> Vec<fitting::Dataset> {
+    let with = Model::from_names(&["asymmetric", "mixture_diffusion"]).unwrap();
+    let without = Model::from_names(&["asymmetric"]).unwrap();
+    [31, 32, 33, 34]
+        .iter()
+        .enumerate()
+        .map(|(k, &seed)| {
+            let mut s = SynthSpec::reference_layout(&format!("pooled-{seed}"), seed);
+            s.gamma_dot = vec![20.0; 10];
+            s.times = (1..=6).map(|i| 40.0 * i as f64).collect();
+            s.noise_sigma *= scale;
+            let model = if k < plain { &without } else { &with };
+            synthesize(model, &[2.0, 6.0], &s).unwrap()
+        })
+        .collect()
+}
+
+fn pooled_diagnosis(sets: &[fitting::Dataset]) -> fitting::ReplicaDiagnosis {
+    let start = Model::from_names(&["asymmetric"]).unwrap();
+    diagnose_replicas(sets, &start, &DiagnoseOptions::default()).unwrap()
+}
+
+#[test]
+fn a_weak_effect_found_by_some_realisations_alone_joins_on_the_pooled_evidence() {
+    // Every realisation has `mixture_diffusion`, at three times the stated noise: its own
+    // evidence is delta AIC -20, -9, -4 and -12, so two realisations select it and two do
+    // not. Pooled over the four (-45, and -25 without the strongest) it is supported: it
+    // joins, and the realisations then agree on one model.
+    let r = pooled_diagnosis(&mixed_set(0, 3.0));
+    let name = "mixture_diffusion".to_string();
+    assert!(
+        r.selected_by_some.iter().any(|(e, k)| *e == name && *k < 4),
+        "the realisations no longer split: {:?}",
+        r.selected_by_some
+    );
+    let j = r.joined.iter().find(|j| j.name == name).expect("joined");
+    assert!(
+        j.pooled.supported && j.pooled.accepted_by < 4,
+        "{:?}",
+        j.pooled
+    );
+    assert!(j.pooled.delta_aic <= -10.0 && j.pooled.delta_aic_without_strongest <= -10.0);
+    assert!(r.consensus_effects.contains(&name));
+    assert!(r.flagged.is_empty(), "{:?}", r.flagged);
+    assert!(r.reproducible, "{:?}", r.agreement);
+}
+
+#[test]
+fn an_effect_resting_on_one_realisation_stays_flagged() {
+    // Three realisations of `asymmetric` alone, one with `mixture_diffusion`, at twice the
+    // stated noise. Only the odd one accepts it (delta AIC -27); the others barely mind it
+    // (beta and alpha absorb it), so the summed delta AIC is -30, but without the odd
+    // realisation it is -3: the support rests on one realisation, and the term stays
+    // flagged. The set is not reproducible.
+    let r = pooled_diagnosis(&mixed_set(3, 2.0));
+    let name = "mixture_diffusion".to_string();
+    assert!(r.joined.is_empty(), "{:?}", r.joined);
+    assert_eq!(r.flagged, vec![(name.clone(), 1)]);
+    let p = r
+        .not_joined
+        .iter()
+        .find(|p| p.name == name)
+        .expect("its pooled evidence");
+    assert!(!p.supported && p.accepted_by == 1, "{p:?}");
+    assert!(
+        p.delta_aic <= -10.0 && p.delta_aic_without_strongest > -10.0,
+        "{p:?}"
+    );
+    assert!(!r.reproducible);
+}

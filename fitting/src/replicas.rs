@@ -17,21 +17,32 @@
 //! 4. **joins** the disputed candidates (those selected by some) in a joint round: each is
 //!    refitted on top of the consensus in every replica, on the full model and judged by the
 //!    same rule; the one accepted by every replica with the lowest summed `delta AIC` joins
-//!    the consensus, and the round repeats until none is accepted by all. Greedy paths that
-//!    reach the same physics by different members of a family (one replica takes
-//!    `measured_diffusion` first, the others `kinetic_diffusion`: two forms of the
-//!    diffusivity, each of which makes the other redundant) leave neither in the intersection
-//!    of step 2, although every replica would accept either on the consensus; the joint round
-//!    puts one back. What some replicas still accept on the final consensus stays **flagged**
-//!    (with how many), what none accepts there any more is listed as resolved;
-//! 5. compares the fitted parameters across replicas: for every pair the difference over its
-//!    standard error `z = (p_a - p_b) / sqrt(se_a^2 + se_b^2)` (the reported standard errors:
-//!    correlation-robust, [`crate::robust`]; `|z|` with the model-based ones is kept beside it);
-//!    the parameter **agrees** when every pair has `|z| <= 1.96` (the two 95 % intervals are
-//!    consistent); a pair with one replica on a bound of the parameter (no interval: its
-//!    data push past it) agrees when the other's interval reaches that bound. The spread ratio
-//!    `sum_i (p_i - p_w)^2 / se_i^2 / (N - 1)` (`p_w` the inverse-variance mean) says how the
-//!    across-replica scatter compares with the stated intervals (about 1 when they are honest).
+//!    the consensus, and where none is accepted by all, the one best supported by the
+//!    evidence **pooled** over the replicas ([`Pooled`]: the independent realisations'
+//!    likelihoods multiply, so their likelihood ratios and `delta AIC` add, judged by the same
+//!    rule). The round repeats until none joins. Greedy paths that reach the same physics by
+//!    different members of a family (one replica takes `measured_diffusion` first, the others
+//!    `kinetic_diffusion`: two forms of the diffusivity, each of which makes the other
+//!    redundant) leave neither in the intersection of step 2, although every replica would
+//!    accept either on the consensus; the joint round puts one back. A weak real effect,
+//!    which one realisation's threshold detects only sometimes, joins on the pooled
+//!    evidence; whether its parameters are then the same in every realisation is step 5's
+//!    test. What some replicas still accept on the final consensus without the pooled
+//!    evidence's support stays **flagged** (with how many): it lives on one realisation's
+//!    particular structure. What none accepts there any more is listed as resolved;
+//! 5. compares the fitted parameters across replicas (the reported standard errors:
+//!    correlation-robust, [`crate::robust`]; on the logarithm for a log-scaled parameter): per
+//!    parameter the homogeneity test of meta-analysis, Cochran's
+//!    `Q = sum_i (p_i - p_w)^2 / se_i^2` (`p_w` the inverse-variance mean) against
+//!    `chi^2_{N-1}`, and for a replica on a bound of the parameter (no interval: its data push
+//!    past it) how far each other replica's estimate lies from that bound. The p-values of all
+//!    consensus parameters are adjusted together (Holm) and a parameter **agrees** when its
+//!    adjusted p exceeds 5 %: an exactly reproducible case is then called discrepant in at most
+//!    5 % of replica sets. Requiring every pair of every parameter to be within its own 95 %
+//!    (the reading kept beside it as `pairs_within_95`, with the largest pairwise `|z|`) calls
+//!    most reproducible sets discrepant once there are a few replicas and parameters
+//!    (`tests/replica_agreement.rs` measures both). `Q / (N - 1)` is the spread ratio (about 1
+//!    when the errors are honest).
 
 use crate::data::{Dataset, NoiseGrid, Profiles};
 use crate::diagnose::{AutoDiagnosis, DiagnoseOptions, diagnose_auto};
@@ -40,6 +51,11 @@ use crate::fit::{Fit, FitError, effect_list, fit_with_starts};
 use crate::problem::Measurement;
 use continuum::Model;
 use serde::Serialize;
+
+/// The family-wise level of the agreement: the consensus parameters are judged together, so
+/// that an exactly reproducible case is called "not reproducible" in at most 5 % of the
+/// replica sets, however many parameters the model has.
+pub const FAMILY_ALPHA: f64 = 0.05;
 
 /// One parameter of the consensus model across the replicas.
 #[derive(Debug, Clone, Serialize)]
@@ -50,19 +66,37 @@ pub struct ParamAgreement {
     pub values: Vec<f64>,
     /// Standard error per replica (`None` on a bound or undetermined).
     pub std_errs: Vec<Option<f64>>,
-    /// Largest `|z|` over the pairs of replicas with standard errors.
+    /// Whether the comparison is made on the logarithm (a log-scaled parameter: its
+    /// intervals are symmetric there).
+    pub log_scale: bool,
+    /// Largest `|z|` over the pairs of replicas with standard errors (on the log for a
+    /// log-scaled parameter).
     pub max_abs_z: Option<f64>,
     /// The same with the model-based standard errors (independent errors), for comparison.
     pub max_abs_z_model: Option<f64>,
-    /// Every pair consistent at 95 %: `|z| <= 1.96` where both have standard errors; where
-    /// one replica ended on a bound of the parameter (its data push past it, so it has no
-    /// interval), the other's 95 % interval reaches that bound (both on the same bound
-    /// agree); `false` where an error is missing otherwise (undetermined).
+    /// Homogeneity p-value of this parameter across the replicas: Cochran's `Q` of the
+    /// replicas with standard errors against `chi^2_{N-1}`, and for every pair with a replica
+    /// on a bound the two-sided p of the other's estimate against that bound (both on the
+    /// same bound: 1, on opposite bounds: 0), the smallest of these times their number
+    /// (Bonferroni within the parameter). `None` where an error is missing otherwise
+    /// (undetermined).
+    pub p_value: Option<f64>,
+    /// `p_value` adjusted over all the consensus parameters (Holm): the parameter agrees
+    /// when it exceeds [`FAMILY_ALPHA`].
+    pub p_adjusted: Option<f64>,
+    /// The verdict: consistent across the replicas at the family-wise 5 % level
+    /// (`p_adjusted > 0.05`); `false` where an error is missing (undetermined).
     pub agrees: bool,
-    /// Pairs judged by the bound rule (one replica on a bound), with whether they agreed.
+    /// The stricter reading, kept for comparison: every pair on its own within 95 %
+    /// (`|z| <= 1.96`, or the other's 95 % interval reaching a replica's bound). Its rate
+    /// of false disagreement grows with the number of pairs and parameters (docs/fitting.md).
+    pub pairs_within_95: bool,
+    /// Pairs judged by the bound rule (one replica on a bound), with whether they agreed at
+    /// 95 % on their own.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub bound_pairs: Vec<BoundPair>,
-    /// Across-replica scatter over the stated errors (about 1 when they are honest).
+    /// Across-replica scatter over the stated errors, `Q / (N - 1)` (about 1 when they are
+    /// honest).
     pub spread_ratio: Option<f64>,
 }
 
@@ -71,8 +105,10 @@ pub struct ParamAgreement {
 pub struct BoundPair {
     /// The replicas (indices into the datasets).
     pub replicas: [usize; 2],
-    /// Whether the pair is consistent (see [`ParamAgreement::agrees`]).
+    /// Whether the pair is consistent at 95 % on its own.
     pub agrees: bool,
+    /// Its two-sided p-value (see [`ParamAgreement::p_value`]).
+    pub p_value: Option<f64>,
 }
 
 /// One replica's estimate of a parameter as the agreement needs it.
@@ -84,10 +120,10 @@ pub struct Estimate {
     pub std_err: Option<f64>,
     /// Model-based standard error.
     pub std_err_model: Option<f64>,
-    /// 95 % interval.
-    pub ci95: Option<[f64; 2]>,
     /// The bound it ended on.
     pub at_bound: Option<crate::engine::Bound>,
+    /// Whether the parameter is fitted on its logarithm.
+    pub log_scale: bool,
 }
 
 impl Estimate {
@@ -98,25 +134,43 @@ impl Estimate {
             value: p.value,
             std_err: p.std_err,
             std_err_model: p.std_err_model,
-            ci95: p.ci95,
             at_bound: p.at_bound,
+            log_scale: p.log_scale,
         }
+    }
+
+    /// The value and a standard error on the scale of the comparison (the log for a
+    /// log-scaled parameter, where `se / value` is the standard error of `ln value`).
+    fn scaled(&self, se: Option<f64>) -> (f64, Option<f64>) {
+        let se = se.filter(|s| *s > 0.0 && s.is_finite());
+        if self.log_scale && self.value > 0.0 {
+            (self.value.ln(), se.map(|s| s / self.value))
+        } else {
+            (self.value, se)
+        }
+    }
+
+    fn bound_value(&self) -> f64 {
+        self.scaled(None).0
     }
 }
 
-/// Whether a pair with `a` on a bound is consistent: `b` on the same bound, or `b`'s 95 %
-/// interval reaching `a`'s bound; `None` when `b` has neither (undetermined).
-fn bound_pair(a: &Estimate, b: &Estimate) -> Option<bool> {
+/// The two-sided p-value of a pair with `a` on a bound: `b` on the same bound (1) or on the
+/// other (0), else how far `b`'s estimate lies from `a`'s bound, on the side the bound
+/// allows, in its standard errors (`2 P(Z > s)`); `None` when `b` has no error (undetermined).
+fn bound_pair_p(a: &Estimate, b: &Estimate) -> Option<f64> {
     use crate::engine::Bound;
     let bound = a.at_bound?;
     if let Some(other) = b.at_bound {
-        return Some(other == bound && (a.value - b.value).abs() <= 1e-9 * a.value.abs().max(1.0));
+        let same = other == bound && (a.value - b.value).abs() <= 1e-9 * a.value.abs().max(1.0);
+        return Some(if same { 1.0 } else { 0.0 });
     }
-    let [lo, hi] = b.ci95?;
-    Some(match bound {
-        Bound::Lower => lo <= a.value,
-        Bound::Upper => hi >= a.value,
-    })
+    let (x, se) = b.scaled(b.std_err);
+    let s = match bound {
+        Bound::Lower => (x - a.bound_value()) / se?,
+        Bound::Upper => (a.bound_value() - x) / se?,
+    };
+    Some((2.0 * (1.0 - crate::stats::normal_cdf(s))).min(1.0))
 }
 
 /// The outcome of [`diagnose_replicas`].
@@ -132,14 +186,19 @@ pub struct ReplicaDiagnosis {
     /// Those selected by some replicas only, with the number that did.
     pub selected_by_some: Vec<(String, usize)>,
     /// The candidates the joint round added to the consensus (accepted on top of it by
-    /// every replica), in order.
+    /// every replica, or supported by the evidence pooled over them), in order.
     pub joined: Vec<Joined>,
     /// The disputed candidates that some replicas, not all, still accept on top of the final
-    /// consensus, with the number that do: the part of the diagnosis that is not reproducible.
+    /// consensus although the evidence pooled over the replicas does not support them, with
+    /// the number that do: what one realisation's particular structure carries, the part of
+    /// the diagnosis that is not reproducible.
     pub flagged: Vec<(String, usize)>,
-    /// The disputed candidates that no replica accepts on top of the final consensus (another
-    /// member of their family joined, or the consensus already carries what they absorbed).
+    /// The disputed candidates that no replica accepts on top of the final consensus and the
+    /// pooled evidence does not support (another member of their family joined, or the
+    /// consensus already carries what they absorbed).
     pub resolved: Vec<String>,
+    /// The pooled evidence of the flagged and resolved candidates on the final consensus.
+    pub not_joined: Vec<Pooled>,
     /// The consensus model's effects (the start model, the effects selected by all and those
     /// joined).
     pub consensus_effects: Vec<String>,
@@ -149,7 +208,8 @@ pub struct ReplicaDiagnosis {
     pub fits: Vec<Fit>,
     /// Its parameters across the replicas.
     pub agreement: Vec<ParamAgreement>,
-    /// Whether no candidate is flagged on the final consensus and every parameter agrees.
+    /// Whether no candidate is flagged on the final consensus and every parameter agrees
+    /// (at the family-wise level, [`FAMILY_ALPHA`]).
     pub reproducible: bool,
 }
 
@@ -164,6 +224,92 @@ pub struct Joined {
     pub delta_aic: Vec<f64>,
     /// The refit's `chi2_red` in each replica.
     pub chi2_red: Vec<f64>,
+    /// Its evidence pooled over the replicas (`accepted_by` of them accept it on their own).
+    pub pooled: Pooled,
+}
+
+/// The evidence for a candidate on top of the consensus pooled over the independent
+/// replicas: their log-likelihoods add, so the likelihood ratio is the sum of theirs (each by
+/// the options' evidence rule, scaled where the rule scales it) on the sum of the parameters
+/// added, and `delta AIC` is the sum of theirs. It is judged by the same rule as one
+/// realisation (`delta AIC <= -10`, `p < 0.001` by default), which keeps its false-positive
+/// rate for an absent effect at that of one realisation, and it must also hold without the
+/// replica whose evidence is strongest: support that rests on one realisation alone is that
+/// realisation's particular structure, not the case's physics (with two replicas this is
+/// the same as both accepting it).
+#[derive(Debug, Clone, Serialize)]
+pub struct Pooled {
+    /// The candidate.
+    pub name: String,
+    /// The number of replicas that accept it on their own.
+    pub accepted_by: usize,
+    /// The summed `delta AIC`.
+    pub delta_aic: f64,
+    /// The pooled likelihood ratio.
+    pub lr: f64,
+    /// The parameters added over all replicas.
+    pub df: usize,
+    /// Upper tail of `lr` under `chi^2_df` (`None` with `df = 0`).
+    pub p_value: Option<f64>,
+    /// The summed `delta AIC` without the replica of the lowest (strongest) one.
+    pub delta_aic_without_strongest: f64,
+    /// Its p-value (`None` with no parameter left).
+    pub p_value_without_strongest: Option<f64>,
+    /// Whether the pooled evidence, and that without the strongest replica, meet the
+    /// acceptance rule (and no replica refuses the candidate as not identified).
+    pub supported: bool,
+}
+
+/// `(delta AIC, LR, df, p)` of candidates pooled.
+fn pool(cands: &[&crate::diagnose::Candidate]) -> (f64, f64, usize, Option<f64>) {
+    let delta_aic = cands.iter().map(|c| c.delta_aic).sum();
+    let lr: f64 = cands
+        .iter()
+        .map(|c| {
+            if c.scaled {
+                c.evidence.lr_scaled
+            } else {
+                c.evidence.lr
+            }
+        })
+        .sum();
+    let df: usize = cands.iter().map(|c| c.df).sum();
+    let p_value = (df > 0).then(|| crate::stats::chi2_sf(lr, df as f64));
+    (delta_aic, lr, df, p_value)
+}
+
+impl Pooled {
+    fn of(name: &str, cands: &[&crate::diagnose::Candidate], opts: &DiagnoseOptions) -> Pooled {
+        let meets = |d: f64, p: Option<f64>| {
+            d <= opts.accept_delta_aic && p.is_none_or(|p| p < opts.accept_p)
+        };
+        let (delta_aic, lr, df, p_value) = pool(cands);
+        let strongest =
+            (0..cands.len()).min_by(|&a, &b| cands[a].delta_aic.total_cmp(&cands[b].delta_aic));
+        let rest: Vec<&crate::diagnose::Candidate> = (0..cands.len())
+            .filter(|&i| Some(i) != strongest)
+            .map(|i| cands[i])
+            .collect();
+        let (without, _, _, p_without) = pool(&rest);
+        let refused = cands.iter().any(|c| c.refused.is_some());
+        Pooled {
+            name: name.to_string(),
+            accepted_by: cands
+                .iter()
+                .filter(|c| c.accepted && c.refused.is_none())
+                .count(),
+            delta_aic,
+            lr,
+            df,
+            p_value,
+            delta_aic_without_strongest: without,
+            p_value_without_strongest: p_without,
+            supported: !refused
+                && !rest.is_empty()
+                && meets(delta_aic, p_value)
+                && meets(without, p_without),
+        }
+    }
 }
 
 impl ReplicaDiagnosis {
@@ -184,6 +330,7 @@ impl ReplicaDiagnosis {
             "joined": self.joined,
             "flagged": self.flagged,
             "resolved": self.resolved,
+            "not_joined": self.not_joined,
             "consensus_effects": self.consensus_effects,
             "consensus_measurement": self.consensus_measurement,
             "fits": self.fits.iter().map(Fit::to_json).collect::<Vec<_>>(),
@@ -221,82 +368,125 @@ pub fn consensus(selections: &[Vec<String>]) -> (Vec<String>, Vec<(String, usize
     (all, some)
 }
 
-/// `|z|` of replicas `a` and `b`, where both have standard errors.
-fn pair_z(values: &[f64], std_errs: &[Option<f64>], a: usize, b: usize) -> Option<f64> {
-    match (std_errs[a], std_errs[b]) {
-        (Some(sa), Some(sb)) if sa > 0.0 && sb > 0.0 => {
-            Some((values[a] - values[b]).abs() / (sa * sa + sb * sb).sqrt())
-        }
+/// `|z|` of replicas `a` and `b` on the scale of the comparison, where both have errors.
+fn pair_z(v: &[(f64, Option<f64>)], a: usize, b: usize) -> Option<f64> {
+    match (v[a].1, v[b].1) {
+        (Some(sa), Some(sb)) => Some((v[a].0 - v[b].0).abs() / (sa * sa + sb * sb).sqrt()),
         _ => None,
     }
 }
 
-/// The largest pairwise `|z|` of `values` with standard errors `std_errs`.
-fn max_z(values: &[f64], std_errs: &[Option<f64>]) -> Option<f64> {
-    let n = values.len();
+/// The largest pairwise `|z|`.
+fn max_z(v: &[(f64, Option<f64>)]) -> Option<f64> {
+    let n = v.len();
     (0..n)
-        .flat_map(|a| (a + 1..n).filter_map(move |b| pair_z(values, std_errs, a, b)))
+        .flat_map(|a| (a + 1..n).filter_map(move |b| pair_z(v, a, b)))
         .reduce(f64::max)
 }
 
-/// Pairwise agreement of one parameter (see the module docs and [`ParamAgreement::agrees`]).
+/// Cochran's `Q = sum_i (x_i - x_w)^2 / se_i^2` of the values with errors (`x_w` their
+/// inverse-variance mean) and the number of them; `None` with fewer than two.
+fn cochran_q(v: &[(f64, Option<f64>)]) -> Option<(f64, usize)> {
+    let known: Vec<(f64, f64)> = v.iter().filter_map(|&(x, s)| s.map(|s| (x, s))).collect();
+    if known.len() < 2 {
+        return None;
+    }
+    let w: f64 = known.iter().map(|(_, s)| 1.0 / (s * s)).sum();
+    let mean = known.iter().map(|(x, s)| x / (s * s)).sum::<f64>() / w;
+    let q = known.iter().map(|(x, s)| ((x - mean) / s).powi(2)).sum();
+    Some((q, known.len()))
+}
+
+/// The agreement of one parameter across the replicas, before the adjustment over the
+/// parameters ([`adjust_family`] sets `p_adjusted` and `agrees`). See
+/// [`ParamAgreement::p_value`] for the test.
 pub fn agreement(name: &str, est: &[Estimate]) -> ParamAgreement {
     let n = est.len();
-    let values: Vec<f64> = est.iter().map(|e| e.value).collect();
-    let std_errs: Vec<Option<f64>> = est.iter().map(|e| e.std_err).collect();
-    let model_errs: Vec<Option<f64>> = est.iter().map(|e| e.std_err_model).collect();
-    let mut all_consistent = n >= 2;
+    let reported: Vec<(f64, Option<f64>)> = est.iter().map(|e| e.scaled(e.std_err)).collect();
+    let model: Vec<(f64, Option<f64>)> = est.iter().map(|e| e.scaled(e.std_err_model)).collect();
+    // The replicas on no bound enter Q; each pair with one on a bound is its own test.
+    let free: Vec<(f64, Option<f64>)> = est
+        .iter()
+        .zip(&reported)
+        .filter(|(e, _)| e.at_bound.is_none())
+        .map(|(_, v)| *v)
+        .collect();
+    let undetermined = free.iter().any(|(_, s)| s.is_none());
+    let mut pairs_within_95 = n >= 2 && !undetermined;
+    let mut tests: Vec<Option<f64>> = Vec::new();
     let mut bound_pairs = Vec::new();
     for a in 0..n {
         for b in a + 1..n {
-            let by_bound = if est[a].at_bound.is_some() {
-                Some(bound_pair(&est[a], &est[b]))
+            let p = if est[a].at_bound.is_some() {
+                bound_pair_p(&est[a], &est[b])
             } else if est[b].at_bound.is_some() {
-                Some(bound_pair(&est[b], &est[a]))
+                bound_pair_p(&est[b], &est[a])
             } else {
-                None
+                let within = pair_z(&reported, a, b).is_some_and(|z| z <= 1.96);
+                pairs_within_95 &= within;
+                continue;
             };
-            let ok = match by_bound {
-                Some(r) => {
-                    let ok = r.unwrap_or(false);
-                    bound_pairs.push(BoundPair {
-                        replicas: [a, b],
-                        agrees: ok,
-                    });
-                    ok
-                }
-                None => pair_z(&values, &std_errs, a, b).is_some_and(|z| z <= 1.96),
-            };
-            all_consistent &= ok;
+            let ok = p.is_some_and(|p| p >= 0.05);
+            pairs_within_95 &= ok;
+            bound_pairs.push(BoundPair {
+                replicas: [a, b],
+                agrees: ok,
+                p_value: p,
+            });
+            tests.push(p);
         }
     }
-    let known: Vec<(f64, f64)> = values
-        .iter()
-        .zip(&std_errs)
-        .filter_map(|(&v, s)| s.filter(|s| *s > 0.0).map(|s| (v, s)))
-        .collect();
-    let spread_ratio = if known.len() >= 2 {
-        let w: f64 = known.iter().map(|(_, s)| 1.0 / (s * s)).sum();
-        let mean = known.iter().map(|(v, s)| v / (s * s)).sum::<f64>() / w;
-        Some(
-            known
-                .iter()
-                .map(|(v, s)| ((v - mean) / s).powi(2))
-                .sum::<f64>()
-                / (known.len() - 1) as f64,
-        )
-    } else {
+    let q = if undetermined { None } else { cochran_q(&free) };
+    if let Some((q, k)) = q {
+        tests.push(Some(crate::stats::chi2_sf(q, (k - 1) as f64)));
+    }
+    let p_value = if undetermined || tests.is_empty() || tests.iter().any(Option::is_none) {
         None
+    } else {
+        let k = tests.len() as f64;
+        let min = tests.iter().flatten().fold(1.0f64, |m, &p| m.min(p));
+        Some((k * min).min(1.0))
     };
     ParamAgreement {
         name: name.to_string(),
-        max_abs_z: max_z(&values, &std_errs),
-        max_abs_z_model: max_z(&values, &model_errs),
-        values,
-        std_errs,
-        agrees: all_consistent,
+        max_abs_z: max_z(&reported),
+        max_abs_z_model: max_z(&model),
+        values: est.iter().map(|e| e.value).collect(),
+        std_errs: est.iter().map(|e| e.std_err).collect(),
+        log_scale: est.first().is_some_and(|e| e.log_scale),
+        p_adjusted: p_value,
+        agrees: p_value.is_some_and(|p| p > FAMILY_ALPHA),
+        p_value,
+        pairs_within_95,
         bound_pairs,
-        spread_ratio,
+        spread_ratio: q.map(|(q, k)| q / (k - 1) as f64),
+    }
+}
+
+/// Holm's adjustment of the parameters' homogeneity p-values over the family (every
+/// consensus parameter): the `r`-th smallest becomes `max_{s <= r} (m - s) p_(s)` (capped at
+/// 1), which keeps the chance of calling any parameter of a reproducible case discrepant at
+/// [`FAMILY_ALPHA`] under any dependence between them. A parameter without a p-value
+/// (undetermined) counts in `m` and never agrees.
+pub fn adjust_family(params: &mut [ParamAgreement]) {
+    let m = params.len();
+    let mut order: Vec<usize> = (0..m).filter(|&i| params[i].p_value.is_some()).collect();
+    order.sort_by(|&a, &b| {
+        params[a]
+            .p_value
+            .unwrap()
+            .total_cmp(&params[b].p_value.unwrap())
+    });
+    let mut running = 0.0f64;
+    for (r, &i) in order.iter().enumerate() {
+        let p = params[i].p_value.unwrap();
+        running = running.max(((m - r) as f64 * p).min(1.0));
+        params[i].p_adjusted = Some(running);
+        params[i].agrees = running > FAMILY_ALPHA;
+    }
+    for p in params.iter_mut().filter(|p| p.p_value.is_none()) {
+        p.p_adjusted = None;
+        p.agrees = false;
     }
 }
 
@@ -399,7 +589,7 @@ pub fn diagnose_replicas(
     let disputed: Vec<String> = by_some.iter().map(|(n, _)| n.clone()).collect();
     let joint = join_disputed(datasets, &profiles, &noise, (names, meas), &disputed, opts)?;
     let (consensus_model, meas, fits) = (joint.model, joint.measurement, joint.fits);
-    let agreement: Vec<ParamAgreement> = fits[0]
+    let mut agreement: Vec<ParamAgreement> = fits[0]
         .params
         .iter()
         .enumerate()
@@ -408,6 +598,7 @@ pub fn diagnose_replicas(
             agreement(&p0.name, &est)
         })
         .collect();
+    adjust_family(&mut agreement);
     let reproducible = joint.flagged.is_empty() && agreement.iter().all(|a| a.agrees);
     Ok(ReplicaDiagnosis {
         datasets: datasets.iter().map(|d| d.name.clone()).collect(),
@@ -417,6 +608,7 @@ pub fn diagnose_replicas(
         joined: joint.joined,
         flagged: joint.flagged,
         resolved: joint.resolved,
+        not_joined: joint.left,
         consensus_effects: effect_list(&consensus_model),
         consensus_measurement: meas,
         fits,
@@ -433,6 +625,7 @@ struct Joint {
     joined: Vec<Joined>,
     flagged: Vec<(String, usize)>,
     resolved: Vec<String>,
+    left: Vec<Pooled>,
 }
 
 /// The joint round (step 4 of the module docs): starting from the consensus `names` under
@@ -478,7 +671,10 @@ fn join_disputed(
             .filter(|d| !names.contains(d) && !artefacts.contains(d))
             .cloned()
             .collect();
-        let finish = |fits: Vec<Fit>, flagged: Vec<(String, usize)>, resolved: Vec<String>| {
+        let finish = |fits: Vec<Fit>,
+                      flagged: Vec<(String, usize)>,
+                      resolved: Vec<String>,
+                      left: Vec<Pooled>| {
             Ok::<Joint, FitError>(Joint {
                 model: model.clone(),
                 measurement: meas,
@@ -486,10 +682,11 @@ fn join_disputed(
                 joined: joined.clone(),
                 flagged,
                 resolved,
+                left,
             })
         };
         if open.is_empty() {
-            return finish(fits, Vec::new(), Vec::new());
+            return finish(fits, Vec::new(), Vec::new(), Vec::new());
         }
         // Every open candidate on top of the consensus, in every replica.
         let mut per_name: Vec<Vec<Option<crate::diagnose::Candidate>>> =
@@ -512,28 +709,43 @@ fn join_disputed(
                 }
             }
         }
-        let takes = |c: &Option<crate::diagnose::Candidate>| {
-            c.as_ref()
-                .is_some_and(|c| c.accepted && c.refused.is_none())
-        };
-        let best = (0..open.len())
-            .filter(|&k| per_name[k].iter().all(takes))
+        // Each open candidate's evidence pooled over the replicas (where every replica
+        // could refit it).
+        let pooled: Vec<Option<Pooled>> = (0..open.len())
             .map(|k| {
-                let sum: f64 = per_name[k].iter().flatten().map(|c| c.delta_aic).sum();
-                (k, sum)
+                let cands: Option<Vec<&crate::diagnose::Candidate>> =
+                    per_name[k].iter().map(Option::as_ref).collect();
+                cands.map(|c| Pooled::of(&open[k], &c, opts))
             })
-            .min_by(|a, b| a.1.total_cmp(&b.1));
+            .collect();
+        // The candidate every replica accepts with the lowest summed delta AIC; where none
+        // is accepted by all, the one the pooled evidence supports best.
+        let by_sum = |ks: Vec<usize>| {
+            ks.into_iter()
+                .filter_map(|k| pooled[k].as_ref().map(|p| (k, p.delta_aic)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+        };
+        let unanimous = (0..open.len())
+            .filter(|&k| pooled[k].as_ref().is_some_and(|p| p.accepted_by == n))
+            .collect();
+        let supported = (0..open.len())
+            .filter(|&k| pooled[k].as_ref().is_some_and(|p| p.supported))
+            .collect();
+        let best = by_sum(unanimous).or_else(|| by_sum(supported));
         let Some((k, _)) = best else {
             let mut flagged: Vec<(String, usize)> = Vec::new();
             let mut resolved = Vec::new();
-            for (name, cands) in open.iter().zip(&per_name) {
-                match cands.iter().filter(|c| takes(c)).count() {
+            let mut left = Vec::new();
+            for (name, p) in open.iter().zip(pooled) {
+                let takers = p.as_ref().map_or(0, |p| p.accepted_by);
+                match takers {
                     0 => resolved.push(name.clone()),
                     m => flagged.push((name.clone(), m)),
                 }
+                left.extend(p);
             }
             flagged.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
-            return finish(fits, flagged, resolved);
+            return finish(fits, flagged, resolved, left);
         };
         let cands: Vec<&crate::diagnose::Candidate> = per_name[k].iter().flatten().collect();
         joined.push(Joined {
@@ -541,6 +753,7 @@ fn join_disputed(
             artefact: cands[0].artefact,
             delta_aic: cands.iter().map(|c| c.delta_aic).collect(),
             chi2_red: cands.iter().map(|c| c.fit.chi2_red).collect(),
+            pooled: pooled[k].clone().expect("chosen among the pooled"),
         });
         if cands[0].artefact {
             meas = cands[0].measurement;
@@ -587,8 +800,8 @@ mod tests {
             value,
             std_err: se,
             std_err_model: model,
-            ci95: se.map(|s| [value - 1.96 * s, value + 1.96 * s]),
             at_bound: None,
+            log_scale: false,
         }
     }
 
@@ -599,23 +812,78 @@ mod tests {
     }
 
     #[test]
-    fn agreement_is_pairwise_at_95_percent() {
-        // 1.0 +- 0.1 and 1.2 +- 0.1: z = 0.2 / 0.141 = 1.41 -> agree.
+    fn agreement_is_cochrans_q_with_the_pairwise_reading_beside_it() {
+        // 1.0 +- 0.1 and 1.2 +- 0.1: z = 0.2 / 0.141 = 1.41, Q = z^2 = 2 on 1 dof, p = 0.157.
         let a = agreement(
             "beta",
             &ests(&[1.0, 1.2], &[Some(0.1), Some(0.1)], &[Some(0.05); 2]),
         );
-        assert!(a.agrees && (a.max_abs_z.unwrap() - 0.2 / 0.02f64.sqrt()).abs() < 1e-12);
-        // A third far off: z = 0.5 / 0.141 = 3.5 -> not.
-        let b = agreement("beta", &ests(&[1.0, 1.2, 1.5], &[Some(0.1); 3], &[None; 3]));
-        assert!(!b.agrees && b.max_abs_z.unwrap() > 3.0);
+        assert!(a.agrees && a.pairs_within_95);
+        assert!((a.max_abs_z.unwrap() - 0.2 / 0.02f64.sqrt()).abs() < 1e-12);
+        assert!((a.p_value.unwrap() - 0.157_299_207).abs() < 1e-6, "{a:?}");
         // Spread ratio: values 1.0, 1.2 with errors 0.1: mean 1.1, (1 + 1) / 1 = 2.
         assert!((a.spread_ratio.unwrap() - 2.0).abs() < 1e-12);
+        // A third far off: Q = 12.67 on 2 dof, p = 0.0018.
+        let b = agreement("beta", &ests(&[1.0, 1.2, 1.5], &[Some(0.1); 3], &[None; 3]));
+        assert!(!b.agrees && !b.pairs_within_95 && b.max_abs_z.unwrap() > 3.0);
+        assert!((b.p_value.unwrap() - (-12.666_666_7f64 / 2.0).exp()).abs() < 1e-6);
+        // Four values whose largest pair is at |z| 2.12 but whose scatter is what four
+        // honest estimates give (Q = 5.0 on 3 dof, p = 0.17): the pairwise reading says no,
+        // the test of the four together yes.
+        let c = agreement(
+            "alpha",
+            &ests(&[0.0, 1.0, 2.0, 3.0], &[Some(1.0); 4], &[None; 4]),
+        );
+        assert!(c.agrees && !c.pairs_within_95, "{c:?}");
+        assert!((c.spread_ratio.unwrap() - 5.0 / 3.0).abs() < 1e-12);
         // A missing error (undetermined, not on a bound) cannot agree.
-        assert!(!agreement("k_D", &ests(&[1.0, 1.0], &[Some(0.1), None], &[None; 2])).agrees);
+        let d = agreement("k_D", &ests(&[1.0, 1.0], &[Some(0.1), None], &[None; 2]));
+        assert!(!d.agrees && d.p_value.is_none());
         // The model-based errors give their own |z|: 0.2 / sqrt(2 * 0.05^2) = 2.83.
         assert!((a.max_abs_z_model.unwrap() - 0.2 / 0.005f64.sqrt()).abs() < 1e-12);
         assert!(b.max_abs_z_model.is_none());
+    }
+
+    #[test]
+    fn a_log_scaled_parameter_is_compared_on_its_logarithm() {
+        // 1 +- 0.5 and 3 +- 1.5: the relative errors are 0.5 each, ln 3 / sqrt(0.5) = 1.55.
+        let e = |v: f64, s: f64| Estimate {
+            log_scale: true,
+            ..est(v, Some(s), None)
+        };
+        let a = agreement("k_K", &[e(1.0, 0.5), e(3.0, 1.5)]);
+        assert!(a.log_scale && (a.max_abs_z.unwrap() - 3f64.ln() / 0.5f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn holm_keeps_the_family_wise_level_over_the_parameters() {
+        let with_p = |name: &str, p: Option<f64>| {
+            let mut a = agreement(name, &ests(&[1.0, 1.0], &[Some(0.1); 2], &[None; 2]));
+            a.p_value = p;
+            a
+        };
+        // p = 0.02, 0.03, 0.5 over three parameters: Holm gives 0.06, 0.06, 0.5; none is
+        // discrepant at 5 %, although two are below 0.05 on their own.
+        let mut f = vec![
+            with_p("a", Some(0.03)),
+            with_p("b", Some(0.5)),
+            with_p("c", Some(0.02)),
+        ];
+        adjust_family(&mut f);
+        let adj: Vec<f64> = f.iter().map(|a| a.p_adjusted.unwrap()).collect();
+        for (got, want) in adj.iter().zip([0.06, 0.5, 0.06]) {
+            assert!((got - want).abs() < 1e-12, "{adj:?}");
+        }
+        assert!(f.iter().all(|a| a.agrees));
+        // 0.001 times 3 is still discrepant; an undetermined one never agrees.
+        let mut g = vec![
+            with_p("a", Some(0.001)),
+            with_p("b", Some(0.9)),
+            with_p("c", None),
+        ];
+        adjust_family(&mut g);
+        assert!(!g[0].agrees && g[1].agrees && !g[2].agrees);
+        assert!((g[0].p_adjusted.unwrap() - 0.003).abs() < 1e-12);
     }
 
     #[test]
@@ -625,25 +893,20 @@ mod tests {
             value: 0.01,
             std_err: None,
             std_err_model: None,
-            ci95: None,
             at_bound: Some(Bound::Lower),
+            log_scale: false,
         };
-        // the other replica's interval reaches down past the bound: consistent
-        let wide = Estimate {
-            ci95: Some([0.005, 30.0]),
-            ..est(4.0, Some(13.5), None)
-        };
+        // the other replica's estimate 4.0 +- 13.5 lies 0.3 se above the bound: consistent
+        let wide = est(4.0, Some(13.5), None);
         let a = agreement("p_0", &[wide, on_lower]);
         assert!(
             a.agrees && a.bound_pairs.len() == 1 && a.bound_pairs[0].agrees,
             "{a:?}"
         );
-        // an interval that stays well above it: the data of the two disagree
-        let narrow = Estimate {
-            ci95: Some([3.0, 5.0]),
-            ..est(4.0, Some(0.5), None)
-        };
-        assert!(!agreement("p_0", &[on_lower, narrow]).agrees);
+        // 4.0 +- 0.5 lies 8 se above it: the data of the two disagree
+        let narrow = est(4.0, Some(0.5), None);
+        let b = agreement("p_0", &[on_lower, narrow]);
+        assert!(!b.agrees && b.p_value.unwrap() < 1e-10, "{b:?}");
         // both on the same bound agree; on opposite bounds they do not
         assert!(agreement("p_0", &[on_lower, on_lower]).agrees);
         let on_upper = Estimate {
@@ -652,5 +915,13 @@ mod tests {
             ..on_lower
         };
         assert!(!agreement("p_0", &[on_lower, on_upper]).agrees);
+        // Two free replicas and one on the bound: Q of the free ones and the two bound
+        // pairs, the smallest p times three.
+        let c = agreement("p_0", &[wide, est(3.0, Some(10.0), None), on_lower]);
+        assert_eq!(c.bound_pairs.len(), 2);
+        let ps: Vec<f64> = c.bound_pairs.iter().map(|b| b.p_value.unwrap()).collect();
+        let q_p = crate::stats::chi2_sf((1.0f64 / (13.5f64.powi(2) + 100.0).sqrt()).powi(2), 1.0);
+        let want = 3.0 * ps.iter().fold(q_p, |m, &p| m.min(p));
+        assert!((c.p_value.unwrap() - want.min(1.0)).abs() < 1e-9, "{c:?}");
     }
 }

@@ -385,14 +385,37 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
         ));
         for j in &r.joined {
             let d: Vec<String> = j.delta_aic.iter().map(|d| format!("{d:.1}")).collect();
+            let how = if j.pooled.accepted_by == n {
+                format!("accepted on it by all {n}")
+            } else {
+                format!(
+                    "accepted on it by {} of {n} alone, supported by the pooled evidence",
+                    j.pooled.accepted_by
+                )
+            };
             out.push_str(&format!(
-                "joined the consensus: {} (accepted on it by all {n}; delta AIC {})\n",
+                "joined the consensus: {} ({how}; delta AIC {}, pooled {})\n",
                 j.name,
-                d.join(", ")
+                d.join(", "),
+                pooled(&j.pooled)
+            ));
+        }
+        for p in &r.not_joined {
+            out.push_str(&format!(
+                "not joined: {} (accepted on the consensus by {} of {n} alone; pooled {}: {})\n",
+                p.name,
+                p.accepted_by,
+                pooled(p),
+                if p.supported {
+                    "supported"
+                } else {
+                    "not supported"
+                }
             ));
         }
         out.push_str(&format!(
-            "on the consensus, still accepted by some only (not reproducible): {}\n",
+            "on the consensus, accepted by some only without the pooled evidence (not \
+             reproducible): {}\n",
             if r.flagged.is_empty() {
                 "none".to_string()
             } else {
@@ -419,6 +442,7 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
         "max |z|".into(),
         "max |z| model-based".into(),
         "spread".into(),
+        "p / Holm".into(),
         "agree".into(),
     ]);
     let mut rows = vec![head];
@@ -439,15 +463,26 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
         row.push(opt(a.max_abs_z));
         row.push(opt(a.max_abs_z_model));
         row.push(opt(a.spread_ratio));
-        row.push(
-            match (a.agrees, a.bound_pairs.is_empty()) {
-                (true, true) => "yes",
-                (true, false) => "yes (bound: the other interval reaches it)",
-                (false, true) => "no",
-                (false, false) => "no (bound)",
+        row.push(match (a.p_value, a.p_adjusted) {
+            (Some(p), Some(q)) => format!("{} / {}", p_text(p), p_text(q)),
+            _ => "-".into(),
+        });
+        row.push(format!(
+            "{}{}{}",
+            if a.agrees { "yes" } else { "no" },
+            if a.p_value.is_none() {
+                " (undetermined)"
+            } else if a.bound_pairs.is_empty() {
+                ""
+            } else {
+                " (bound pairs tested)"
+            },
+            if a.pairs_within_95 {
+                ""
+            } else {
+                "; a pair beyond 95 %"
             }
-            .into(),
-        );
+        ));
         rows.push(row);
     }
     rows.push({
@@ -457,7 +492,7 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
                 .iter()
                 .map(|f| format!("{:.3} / {:.4}", f.chi2_red, f.rmse)),
         );
-        row.extend(["".into(), "".into(), "".into(), "".into()]);
+        row.extend(["".into(), "".into(), "".into(), "".into(), "".into()]);
         row
     });
     out.push_str(&table(&rows));
@@ -466,9 +501,31 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
     }
     out.push_str(&format!(
         "\nreproducible: {} (yes requires that no candidate is accepted on the consensus by \
-         some realisations only and that every parameter is consistent at 95 %: |z| <= 1.96 \
-         for every pair)\n",
+         some realisations only without the support of the pooled evidence, and that every \
+         parameter is consistent across the realisations: Cochran's Q of its estimates on \
+         their stated errors, and the bound pairs, at 5 % family-wise over the parameters, \
+         Holm; |z| on the log for log-scaled parameters)\n",
         if r.reproducible { "yes" } else { "no" }
     ));
     out
+}
+
+/// A p-value in the report: three significant digits, or an upper bound below 1e-4.
+fn p_text(p: f64) -> String {
+    if p < 1e-4 {
+        "<1e-4".to_string()
+    } else {
+        format!("{p:.3}")
+    }
+}
+
+/// The pooled evidence of a candidate: `delta AIC` and p over the replicas.
+fn pooled(p: &fitting::replicas::Pooled) -> String {
+    format!(
+        "delta AIC {:.1}{}",
+        p.delta_aic,
+        p.p_value
+            .map(|q| format!(", p {}", p_text(q)))
+            .unwrap_or_default()
+    )
 }

@@ -93,16 +93,17 @@ pub struct ReplicaFacts {
     pub selected_by_all: Vec<String>,
     /// Those selected by some replicas only, with how many.
     pub selected_by_some: Vec<(String, usize)>,
-    /// Those the joint round added to the consensus (accepted on it by every replica).
+    /// Those the joint round added to the consensus (accepted on it by every replica, or
+    /// supported by the evidence pooled over them).
     pub joined: Vec<String>,
-    /// Those some replicas, not all, still accept on top of the final consensus.
+    /// Those some replicas, not all, still accept on top of the final consensus without the
+    /// pooled evidence's support.
     pub flagged: Vec<(String, usize)>,
     /// Per replica: what its own diagnosis selected, its final `chi2_red` and verdict.
     pub per_replica: Vec<(Vec<String>, f64, String)>,
     /// The consensus model's parameters across the replicas.
     pub agreement: Vec<fitting::replicas::ParamAgreement>,
-    /// Nothing flagged on the final consensus and every parameter agreeing within its
-    /// intervals.
+    /// Nothing flagged on the final consensus and every parameter agreeing (family-wise).
     pub reproducible: bool,
 }
 
@@ -154,8 +155,8 @@ impl ReplicaFacts {
                 counted(&self.selected_by_some)
             ));
             s.push_str(&format!(
-                "  joined the consensus (accepted on it by all {n}): {}; still accepted by some \
-                 only: {}\n",
+                "  joined the consensus (accepted on it by all {n}, or on the pooled evidence): \
+                 {}; still accepted by some only, without the pooled evidence: {}\n",
                 list(&self.joined),
                 if self.flagged.is_empty() {
                     "none".to_string()
@@ -169,13 +170,16 @@ impl ReplicaFacts {
                 "  {}: {} across the replicas{}\n",
                 p.name,
                 if p.agrees {
-                    "agrees within the 95 % intervals"
+                    "agrees (family-wise 5 %)"
                 } else {
                     "does not agree"
                 },
-                p.max_abs_z
-                    .map(|z| format!(" (largest |z| = {z:.2})"))
-                    .unwrap_or_default()
+                match (p.p_adjusted, p.max_abs_z) {
+                    (Some(q), Some(z)) => format!(" (Holm p = {q:.3}, largest pair |z| = {z:.2})"),
+                    (None, Some(z)) => format!(" (largest pair |z| = {z:.2})"),
+                    (Some(q), None) => format!(" (Holm p = {q:.3})"),
+                    (None, None) => String::new(),
+                }
             ));
         }
         s.push_str(if self.reproducible {
