@@ -243,6 +243,8 @@ pub struct Pooled {
     pub name: String,
     /// The number of replicas that accept it on their own.
     pub accepted_by: usize,
+    /// Its `delta AIC` in each replica, by the options' rule.
+    pub delta_aic_each: Vec<f64>,
     /// The summed `delta AIC`.
     pub delta_aic: f64,
     /// The pooled likelihood ratio.
@@ -298,6 +300,7 @@ impl Pooled {
                 .iter()
                 .filter(|c| c.accepted && c.refused.is_none())
                 .count(),
+            delta_aic_each: cands.iter().map(|c| c.delta_aic).collect(),
             delta_aic,
             lr,
             df,

@@ -401,11 +401,15 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
             ));
         }
         for p in &r.not_joined {
+            let d: Vec<String> = p.delta_aic_each.iter().map(|d| format!("{d:.1}")).collect();
             out.push_str(&format!(
-                "not joined: {} (accepted on the consensus by {} of {n} alone; pooled {}: {})\n",
+                "not joined: {} (accepted on the consensus by {} of {n} alone; delta AIC {}, \
+                 pooled {}, without the strongest {:.1}: {})\n",
                 p.name,
                 p.accepted_by,
+                d.join(", "),
                 pooled(p),
+                p.delta_aic_without_strongest,
                 if p.supported {
                     "supported"
                 } else {
