@@ -8,7 +8,10 @@
 //! `M = sum_{i,j} w(|t_i - t_j| / S_t) w(|y_i - y_j| / S_y) g_i g_j^T`,
 //! `Cov_rob(u) = n / (n - k) H^{-1} M H^{-1}`,
 //!
-//! lags counted in profiles (`t`) and bins (`y`) of the fitted grid, `w` the Bartlett kernel
+//! lags counted in profiles (`t`) and bins (`y`) of the fitted grid (a lag in profiles is a
+//! lag in time where the profiles are evenly spaced, as a simulation writes them; for an
+//! unevenly spaced record the fit records the spacing, `Fit::profile_spacing`, and the
+//! report says the interval is approximate), `w` the Bartlett kernel
 //! `w(x) = 1 - x` for `x < 1`, else 0 (Newey & West 1987; its product over the two lags is the
 //! spatial form of Conley 1999, and it is positive semi-definite, since the Bartlett kernel's
 //! transform, the Fejer kernel, is non-negative). With independent residuals of unit variance

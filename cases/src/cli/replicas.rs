@@ -233,9 +233,20 @@ pub(crate) fn covariance_line(f: &fitting::Fit) -> String {
     match (f.covariance, f.bandwidths) {
         (fitting::engine::Covariance::Robust, Some(b)) => format!(
             "standard errors from the correlation-robust covariance (each at least the \
-             model-based one; bandwidths {:.1} profiles x {:.1} bins, residual lag-1 \
+             model-based one; bandwidths {:.1} profiles{} x {:.1} bins, residual lag-1 \
              correlation {:.2} in t, {:.2} in y)",
-            b.t, b.y, b.rho_t, b.rho_y
+            b.t,
+            match f.profile_spacing {
+                Some([lo, hi]) if f.evenly_spaced() => format!(" ({:.3} s)", b.t * 0.5 * (lo + hi)),
+                Some([lo, hi]) => format!(
+                    " (profiles {lo:.3}-{hi:.3} s apart: lags count profiles, not seconds, \
+                     approximate where the spacing varies)"
+                ),
+                None => String::new(),
+            },
+            b.y,
+            b.rho_t,
+            b.rho_y
         ),
         _ => format!(
             "standard errors from the model-based covariance (x {:.2})",

@@ -212,6 +212,10 @@ pub struct Fit {
     pub covariance: engine::Covariance,
     /// The robust covariance's bandwidths (profiles, bins), where computed.
     pub bandwidths: Option<crate::robust::Bandwidths>,
+    /// The smallest and largest spacing of consecutive fitted profiles (s): the robust
+    /// covariance counts its lags in profiles, which are lags in time only where the two are
+    /// close ([`Fit::evenly_spaced`]). `None` with fewer than two fitted profiles.
+    pub profile_spacing: Option<[f64; 2]>,
     /// Correlation matrix of the estimates (`None` where a parameter has no variance).
     pub correlation: Vec<Vec<Option<f64>>>,
     /// Closed-form predictions.
@@ -270,6 +274,14 @@ pub struct Fit {
 }
 
 impl Fit {
+    /// Whether the fitted profiles are evenly spaced in time (largest spacing within 5 % of
+    /// the smallest), so that the robust covariance's lags in profiles are lags in time; the
+    /// lag-`S_t` bandwidth then spans `S_t` times the spacing. `true` with fewer than two
+    /// fitted profiles (no lag in time).
+    pub fn evenly_spaced(&self) -> bool {
+        evenly(self.profile_spacing)
+    }
+
     /// The fitted values of the model's own parameters (without the measurement terms), in
     /// the order of [`continuum::Model::param_specs`].
     pub fn model_values(&self) -> Vec<f64> {
@@ -337,6 +349,7 @@ impl Fit {
             "leaves_unit_interval": self.leaves_unit_interval,
             "covariance": self.covariance,
             "bandwidths": self.bandwidths,
+            "profile_spacing": self.profile_spacing,
             "cov_scale": self.cov_scale,
             "min_c": self.min_c,
             "max_c": self.max_c,
@@ -476,6 +489,19 @@ pub fn fit_with_starts(
     Ok(fit)
 }
 
+/// Whether a spacing `[smallest, largest]` is even (see [`Fit::evenly_spaced`]).
+fn evenly(spacing: Option<[f64; 2]>) -> bool {
+    spacing.is_none_or(|[lo, hi]| lo > 0.0 && hi <= 1.05 * lo)
+}
+
+/// The smallest and largest difference of consecutive `times`.
+fn spacing(times: &[f64]) -> Option<[f64; 2]> {
+    let d: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    let lo = d.iter().copied().reduce(f64::min)?;
+    let hi = d.iter().copied().reduce(f64::max)?;
+    Some([lo, hi])
+}
+
 fn summarise(
     dataset: &Dataset,
     profiles: &Profiles,
@@ -567,6 +593,7 @@ fn summarise(
         cov_scale: raw.cov_scale,
         covariance: raw.covariance,
         bandwidths: raw.bandwidths,
+        profile_spacing: spacing(&view.times[1.min(view.times.len())..]),
         correlation,
         predictions,
         min_c: raw.output.min_c,
@@ -587,5 +614,24 @@ fn summarise(
         refined: true,
         predicted_decrease: raw.predicted_decrease,
         seeds: raw.seeds.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{evenly, spacing};
+
+    #[test]
+    fn the_profile_spacing_tells_lags_in_profiles_from_lags_in_time() {
+        // A simulation's record: every 0.2 s (with rounding in the dump times).
+        let even = spacing(&[0.2, 0.4, 0.6000001, 0.8]).unwrap();
+        assert!((even[0] - 0.2).abs() < 1e-6 && (even[1] - 0.2).abs() < 1e-6);
+        assert!(evenly(Some(even)));
+        // Two series merged, the second written twice as often.
+        let merged = spacing(&[1.0, 2.0, 3.0, 3.5, 4.0]).unwrap();
+        assert_eq!(merged, [0.5, 1.0]);
+        assert!(!evenly(Some(merged)));
+        // One fitted profile: no lag in time at all.
+        assert!(spacing(&[1.0]).is_none() && evenly(None));
     }
 }
