@@ -175,3 +175,29 @@ fn an_effect_resting_on_one_realisation_stays_flagged() {
     );
     assert!(!r.reproducible);
 }
+
+#[test]
+fn a_real_difference_survives_the_refits_from_the_other_optima() {
+    // Two realisations of `asymmetric` whose time scales differ by 20 % (beta, alpha = 2, 6
+    // and 1.6, 4.8): the parameters disagree, so each consensus fit is refitted from the
+    // other's optimum first. That finds no lower minimum of the data (a refit that did would
+    // be listed with its lower chi^2), and the disagreement stands.
+    let model = Model::from_names(&["asymmetric"]).unwrap();
+    let sets: Vec<fitting::Dataset> = [(41, 1.0), (42, 0.8)]
+        .iter()
+        .map(|&(seed, f)| {
+            let mut s = SynthSpec::reference_layout(&format!("differ-{seed}"), seed);
+            s.gamma_dot = vec![20.0; 10];
+            s.times = (1..=6).map(|i| 40.0 * i as f64).collect();
+            synthesize(&model, &[2.0 * f, 6.0 * f], &s).unwrap()
+        })
+        .collect();
+    let r = diagnose_replicas(&sets, &Model::linear(), &DiagnoseOptions::default()).unwrap();
+    assert_eq!(r.consensus_effects, vec!["asymmetric"]);
+    for x in &r.restarted {
+        assert!(x.chi2[1] < x.chi2[0] && x.replica != x.from, "{x:?}");
+    }
+    let beta = r.agreement.iter().find(|a| a.name == "beta").unwrap();
+    assert!(!beta.agrees && beta.p_adjusted.unwrap() < 0.01, "{beta:?}");
+    assert!(!r.reproducible);
+}

@@ -308,7 +308,7 @@ fn diagnose_replicas_out_writes_the_document_and_every_realisations_models() {
             .unwrap();
     assert_eq!(written, v, "diagnosis.json is the document --json prints");
     // identical data: nothing disputed, so the joint round has nothing to join or flag
-    for key in ["joined", "flagged", "resolved", "not_joined"] {
+    for key in ["joined", "flagged", "resolved", "not_joined", "restarted"] {
         assert_eq!(v[key], serde_json::json!([]), "{key}: {}", v[key]);
     }
     let rows = |p: &Path| std::fs::read_to_string(p).unwrap();

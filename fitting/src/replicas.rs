@@ -206,6 +206,9 @@ pub struct ReplicaDiagnosis {
     pub consensus_measurement: Measurement,
     /// The consensus model fitted on every replica.
     pub fits: Vec<Fit>,
+    /// Consensus fits replaced by a refit from another replica's optimum, which reached a
+    /// lower `chi^2` (tried where a parameter disagreed).
+    pub restarted: Vec<Restart>,
     /// Its parameters across the replicas.
     pub agreement: Vec<ParamAgreement>,
     /// Whether no candidate is flagged on the final consensus and every parameter agrees
@@ -337,6 +340,7 @@ impl ReplicaDiagnosis {
             "consensus_effects": self.consensus_effects,
             "consensus_measurement": self.consensus_measurement,
             "fits": self.fits.iter().map(Fit::to_json).collect::<Vec<_>>(),
+            "restarted": self.restarted,
             "agreement": self.agreement,
             "reproducible": self.reproducible,
         })
@@ -591,17 +595,26 @@ pub fn diagnose_replicas(
     }
     let disputed: Vec<String> = by_some.iter().map(|(n, _)| n.clone()).collect();
     let joint = join_disputed(datasets, &profiles, &noise, (names, meas), &disputed, opts)?;
-    let (consensus_model, meas, fits) = (joint.model, joint.measurement, joint.fits);
-    let mut agreement: Vec<ParamAgreement> = fits[0]
-        .params
-        .iter()
-        .enumerate()
-        .map(|(i, p0)| {
-            let est: Vec<Estimate> = fits.iter().map(|f| Estimate::of(f, i)).collect();
-            agreement(&p0.name, &est)
-        })
-        .collect();
-    adjust_family(&mut agreement);
+    let (consensus_model, meas, mut fits) = (joint.model, joint.measurement, joint.fits);
+    let mut agreement = agreement_of(&fits);
+    // A disagreement may be one realisation's fit in another basin of the same model (a
+    // parametrisation with a ridge or a second minimum): before it is reported, every
+    // realisation is refitted from the others' optima and keeps the lowest chi^2.
+    let mut restarted = Vec::new();
+    if !agreement.iter().all(|a| a.agrees) {
+        restarted = cross_start(
+            datasets,
+            &profiles,
+            &noise,
+            &consensus_model,
+            meas,
+            &mut fits,
+            opts,
+        )?;
+        if !restarted.is_empty() {
+            agreement = agreement_of(&fits);
+        }
+    }
     let reproducible = joint.flagged.is_empty() && agreement.iter().all(|a| a.agrees);
     Ok(ReplicaDiagnosis {
         datasets: datasets.iter().map(|d| d.name.clone()).collect(),
@@ -615,9 +628,84 @@ pub fn diagnose_replicas(
         consensus_effects: effect_list(&consensus_model),
         consensus_measurement: meas,
         fits,
+        restarted,
         agreement,
         reproducible,
     })
+}
+
+/// A consensus fit replaced by a refit from another replica's optimum.
+#[derive(Debug, Clone, Serialize)]
+pub struct Restart {
+    /// The replica refitted.
+    pub replica: usize,
+    /// The replica whose optimum it started from.
+    pub from: usize,
+    /// `chi^2` before and after.
+    pub chi2: [f64; 2],
+}
+
+/// The agreement of every consensus parameter across `fits`, adjusted over the family.
+fn agreement_of(fits: &[Fit]) -> Vec<ParamAgreement> {
+    let mut a: Vec<ParamAgreement> = fits[0]
+        .params
+        .iter()
+        .enumerate()
+        .map(|(i, p0)| {
+            let est: Vec<Estimate> = fits.iter().map(|f| Estimate::of(f, i)).collect();
+            agreement(&p0.name, &est)
+        })
+        .collect();
+    adjust_family(&mut a);
+    a
+}
+
+/// Refits every replica's consensus model from each other replica's optimum (the values of
+/// the fits as they stood before this step) and keeps a refit whose `chi^2` is lower by more
+/// than `1e-6` relative; returns the replacements, in replica order.
+fn cross_start(
+    datasets: &[Dataset],
+    profiles: &[Profiles],
+    noise: &[Option<std::sync::Arc<NoiseGrid>>],
+    model: &Model,
+    meas: Measurement,
+    fits: &mut [Fit],
+    opts: &DiagnoseOptions,
+) -> Result<Vec<Restart>, FitError> {
+    let optima: Vec<Vec<f64>> = fits
+        .iter()
+        .map(|f| f.params.iter().map(|p| p.value).collect())
+        .collect();
+    let mut restarted = Vec::new();
+    for i in 0..fits.len() {
+        let o = crate::fit::FitOptions {
+            measurement: meas,
+            noise: noise[i].clone(),
+            ..opts.fit.clone()
+        };
+        let before = fits[i].chi2;
+        let mut best: Option<(usize, Fit)> = None;
+        for (j, start) in optima.iter().enumerate().filter(|&(j, _)| j != i) {
+            let starts = Starts {
+                informed: vec![start.clone()],
+                screen_only: Some(Vec::new()),
+            };
+            let f = fit_with_starts(&datasets[i], &profiles[i], model, &starts, &o)?;
+            let bar = best.as_ref().map_or(before, |(_, b)| b.chi2);
+            if f.chi2 < bar - 1e-6 * bar.abs() {
+                best = Some((j, f));
+            }
+        }
+        if let Some((j, f)) = best {
+            restarted.push(Restart {
+                replica: i,
+                from: j,
+                chi2: [before, f.chi2],
+            });
+            fits[i] = f;
+        }
+    }
+    Ok(restarted)
 }
 
 /// The consensus after the joint round of [`diagnose_replicas`].

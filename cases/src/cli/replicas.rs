@@ -451,6 +451,16 @@ pub(crate) fn report(r: &ReplicaDiagnosis) -> String {
         r.consensus_measurement.boundary,
         r.consensus_measurement.layering
     ));
+    for x in &r.restarted {
+        out.push_str(&format!(
+            "{}'s consensus fit refitted from the optimum of {}: chi2 {:.1} -> {:.1} (a parameter \
+             disagreed, and a lower minimum of the same model was found)\n",
+            labels[x.replica], labels[x.from], x.chi2[0], x.chi2[1]
+        ));
+    }
+    if !r.restarted.is_empty() {
+        out.push('\n');
+    }
     let mut head = vec!["parameter".to_string()];
     head.extend(labels.iter().cloned());
     head.extend([
