@@ -107,3 +107,61 @@ fn agreement_table() {
         println!("one realisation x {f}: family-wise {family} of {n}, pairwise {pairwise} of {n}");
     }
 }
+
+/// The whole replica verdict under the null: `n` sets of four realisations of `asymmetric`
+/// (beta = 2, alpha = 6) on the reduced layout of `tests/fitting_replicas.rs` (10 bins, 6
+/// profiles, noise at the stated level), each diagnosed from `linear` with the default
+/// library and options. Returns (sets called not reproducible, sets with a term flagged, sets
+/// whose consensus is not `asymmetric` alone).
+fn verdict_under_the_null(sets: std::ops::Range<u64>) -> (usize, usize, usize) {
+    let model = Model::from_names(&["asymmetric"]).unwrap();
+    let (mut not_rep, mut flagged, mut other) = (0, 0, 0);
+    for set in sets {
+        let data: Vec<fitting::Dataset> = (0..REPLICAS)
+            .map(|k| {
+                let seed = 50_000 + set * REPLICAS + k;
+                let mut s = SynthSpec::reference_layout(&format!("null-{seed}"), seed);
+                s.gamma_dot = vec![20.0; 10];
+                s.times = (1..=6).map(|i| 40.0 * i as f64).collect();
+                fitting::synth::synthesize(&model, &TRUTH, &s).unwrap()
+            })
+            .collect();
+        let r = fitting::diagnose_replicas(
+            &data,
+            &Model::linear(),
+            &fitting::DiagnoseOptions::default(),
+        )
+        .unwrap();
+        not_rep += !r.reproducible as usize;
+        flagged += !r.flagged.is_empty() as usize;
+        other += (r.consensus_effects != ["asymmetric"]) as usize;
+    }
+    (not_rep, flagged, other)
+}
+
+#[test]
+fn the_whole_verdict_calls_reproducible_synthetic_cases_reproducible() {
+    // Six sets (24 automatic diagnoses plus their joint rounds, about 30 s); over 100 sets
+    // (the table below, docs/fitting.md) none was called not reproducible, none had a term
+    // flagged and every consensus was the truth.
+    let (not_rep, flagged, other) = verdict_under_the_null(0..6);
+    assert!(
+        not_rep <= 1 && flagged == 0 && other == 0,
+        "not reproducible {not_rep}, flagged {flagged}, consensus not the truth {other} of 6"
+    );
+}
+
+/// `NULL_SETS=100 cargo test --release -p segflow-integration --test replica_agreement
+/// verdict_table -- --ignored --nocapture`: the counts of [`verdict_under_the_null`].
+#[test]
+#[ignore]
+fn verdict_table() {
+    let n: u64 = std::env::var("NULL_SETS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10);
+    let (not_rep, flagged, other) = verdict_under_the_null(0..n);
+    println!(
+        "{n} sets: not reproducible {not_rep}, a term flagged {flagged}, consensus not the truth {other}"
+    );
+}
