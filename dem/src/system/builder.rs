@@ -81,10 +81,13 @@ pub struct SystemBuilder<N = NormalModel, R = RollingModel> {
 
 /// Default least work (neighbour pairs plus free particles) per thread of a step: below it,
 /// the synchronisation and the cache traffic of a thread cost more than its share of the
-/// pairs saves. Measured on 2 cores: the demo chute (8,000 pairs plus particles) ran 1 s of
-/// flow in 5.4 s on one thread and 6.5 s on two; the peer chute tiled once (33,000) ran 1.6x
-/// faster on two threads.
-pub const DEFAULT_PARALLEL_GRAIN: usize = 8192;
+/// pairs saves. It was 8,192, set when the demo chute (8,000 pairs plus particles) ran 1 s of
+/// flow in 5.4 s on one thread and 6.5 s on two, before the team's spin-then-park barriers
+/// and the contact-weighted split. Measured again on a quiet 2-core host
+/// (`segflow bench dem --system demo --threads 2 --grain G`): 3,000 steps took 0.99-1.00 s at
+/// 8,192 (one thread), 0.59-0.62 s at 2,048 and 0.58 s at 1,024, with the same state digest;
+/// the whole `segflow demo` fell from 110 to 95 s.
+pub const DEFAULT_PARALLEL_GRAIN: usize = 2048;
 
 /// Default weight of a pair in contact (against 1 for a listed pair out of contact and 1 per
 /// particle) in the split into thread ranges ([`System::set_contact_weight`]). Measured on
