@@ -63,6 +63,14 @@ pub struct DiagnoseOptions {
     pub refine_all: bool,
 }
 
+impl DiagnoseOptions {
+    /// The acceptance rule: `delta AIC <= accept_delta_aic` and, where the candidate adds a
+    /// parameter, `p < accept_p`.
+    pub fn accepts(&self, delta_aic: f64, p_value: Option<f64>) -> bool {
+        delta_aic <= self.accept_delta_aic && p_value.is_none_or(|p| p < self.accept_p)
+    }
+}
+
 impl Default for DiagnoseOptions {
     fn default() -> Self {
         Self {

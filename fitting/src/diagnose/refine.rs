@@ -53,8 +53,7 @@ fn apply_rule(c: &mut Candidate, e: crate::evidence::Evidence, opts: &DiagnoseOp
     c.scaled = e.scaled_by(opts.evidence);
     (c.lr, c.df) = (e.lr, e.df);
     c.evidence = e;
-    c.accepted =
-        c.delta_aic <= opts.accept_delta_aic && c.p_value.is_none_or(|p| p < opts.accept_p);
+    c.accepted = opts.accepts(c.delta_aic, c.p_value);
 }
 
 /// Refines on the full model the candidates (fitted on the coarse model only) that can still

@@ -80,9 +80,6 @@ fn pool(cands: &[&crate::diagnose::Candidate]) -> (f64, f64, usize, Option<f64>)
 
 impl Pooled {
     fn of(name: &str, cands: &[&crate::diagnose::Candidate], opts: &DiagnoseOptions) -> Pooled {
-        let meets = |d: f64, p: Option<f64>| {
-            d <= opts.accept_delta_aic && p.is_none_or(|p| p < opts.accept_p)
-        };
         let (delta_aic, lr, df, p_value) = pool(cands);
         let strongest =
             (0..cands.len()).min_by(|&a, &b| cands[a].delta_aic.total_cmp(&cands[b].delta_aic));
@@ -107,8 +104,8 @@ impl Pooled {
             p_value_without_strongest: p_without,
             supported: !refused
                 && !rest.is_empty()
-                && meets(delta_aic, p_value)
-                && meets(without, p_without),
+                && opts.accepts(delta_aic, p_value)
+                && opts.accepts(without, p_without),
         }
     }
 }
