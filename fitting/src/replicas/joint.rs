@@ -121,6 +121,20 @@ pub struct Restart {
     pub chi2: [f64; 2],
 }
 
+/// The options of a consensus fit of one replica: the diagnosis's fit options with that
+/// replica's noise against the others and the consensus measurement model.
+fn consensus_fit_options(
+    opts: &DiagnoseOptions,
+    noise: &Option<std::sync::Arc<NoiseGrid>>,
+    meas: Measurement,
+) -> crate::fit::FitOptions {
+    crate::fit::FitOptions {
+        measurement: meas,
+        noise: noise.clone(),
+        ..opts.fit.clone()
+    }
+}
+
 /// Refits every replica's consensus model from each other replica's optimum (the values of
 /// the fits as they stood before this step) and keeps a refit whose `chi^2` is lower by more
 /// than `1e-6` relative; returns the replacements, in replica order.
@@ -139,11 +153,7 @@ pub(super) fn cross_start(
         .collect();
     let mut restarted = Vec::new();
     for i in 0..fits.len() {
-        let o = crate::fit::FitOptions {
-            measurement: meas,
-            noise: noise[i].clone(),
-            ..opts.fit.clone()
-        };
+        let o = consensus_fit_options(opts, &noise[i], meas);
         let before = fits[i].chi2;
         let mut best: Option<(usize, Fit)> = None;
         for (j, start) in optima.iter().enumerate().filter(|&(j, _)| j != i) {
@@ -209,10 +219,7 @@ pub(super) fn join_disputed(
         let model = opts.library.model(&names)?;
         let fits: Vec<Fit> = (0..n)
             .map(|i| {
-                let o = crate::fit::FitOptions {
-                    measurement: meas,
-                    ..per_replica[i].fit.clone()
-                };
+                let o = consensus_fit_options(opts, &noise[i], meas);
                 fit_with_starts(&datasets[i], &profiles[i], &model, &Starts::default(), &o)
             })
             .collect::<Result<_, _>>()?;
