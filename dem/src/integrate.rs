@@ -4,7 +4,8 @@
 //! One step of length `dt`:
 //! 1. half kick and drift: `v += dt/2 F/m`, `w += dt/2 T/I`, `x += dt v` (free particles);
 //!    wall particles are placed at their prescribed position and velocity at `t + dt`;
-//! 2. the neighbour list is rebuilt if some particle moved more than skin/2;
+//! 2. the neighbour list is rebuilt if two particles may have approached by the skin
+//!    (`crate::system::displacement`);
 //! 3. forces and torques at `t + dt` (contacts with the half-step velocities, as in LIGGGHTS
 //!    `nve/sphere`), gravity;
 //! 4. second half kick `v += dt/2 F/m`, `w += dt/2 T/I`.

@@ -90,3 +90,71 @@ fn multi_level_grid_finds_all_contacts() {
         assert!(sys.neighbour_builds() > 1);
     }
 }
+
+/// A sheared bed over a fixed layer of wall spheres: the surface moves, the base does not,
+/// so the list lasts until the spread of the displacements, not twice the largest one,
+/// reaches the skin (`dem::system::displacement`). Every contact must still be found.
+#[test]
+fn a_sheared_bed_keeps_every_contact() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (lx, ly, lz) = (0.04, 0.02, 0.03);
+    let mut b = SystemBuilder::new(SimBox::new([0.0; 3], [lx, ly, lz], [true, true, false]));
+    let m = b.material(Material::new(5e6, 0.3, 2500.0)).unwrap();
+    b.contact_law(ContactLaw::hertz_restitution())
+        .overlap_limit(1e9)
+        .time_step(2e-6);
+    for _ in 0..300 {
+        let x = [rng.random_range(0.0..lx), rng.random_range(0.0..ly), 0.5e-3];
+        b.add_wall_sphere(Sphere::new(x, 0.5e-3, m), 0);
+    }
+    // a loose random packing (at most 2 % overlap) so the run starts without explosions
+    let mut placed: Vec<([f64; 3], f64)> = Vec::new();
+    for k in 0..4000 {
+        let r = if k % 8 == 0 { 2e-3 } else { 1e-3 };
+        let x = [
+            rng.random_range(0.0..lx),
+            rng.random_range(0.0..ly),
+            rng.random_range(3e-3..lz - 2e-3),
+        ];
+        let clear = placed.iter().all(|(y, ry)| {
+            let mut d2 = 0.0;
+            for (ax, l) in [lx, ly, lz].into_iter().enumerate() {
+                let mut d = x[ax] - y[ax];
+                if ax < 2 {
+                    d -= l * (d / l).round();
+                }
+                d2 += d * d;
+            }
+            d2 > (0.98 * (r + ry)).powi(2)
+        });
+        if clear {
+            placed.push((x, r));
+        }
+    }
+    for &(x, r) in &placed {
+        // simple shear along x, 0 at the base to 2 m/s at the top, and a small spread
+        let v = [
+            2.0 * x[2] / lz + rng.random_range(-0.05..0.05),
+            rng.random_range(-0.05..0.05),
+            0.0,
+        ];
+        b.add_sphere(Sphere::new(x, r, m).with_velocity(v));
+    }
+    let mut sys = b.build().unwrap();
+    assert!(placed.len() > 500, "{} spheres placed", placed.len());
+    let mut seen = 0;
+    for _ in 0..6 {
+        if let Err(e) = sys.run(300, &mut []) {
+            panic!("{e}");
+        }
+        let brute = brute_force_contacts(&sys.snapshot());
+        assert_eq!(sys.contact_count(), brute);
+        seen += brute;
+    }
+    assert!(seen > 100, "{seen} contacts seen");
+    assert!(
+        sys.neighbour_builds() > 3,
+        "{} builds",
+        sys.neighbour_builds()
+    );
+}

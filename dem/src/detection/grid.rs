@@ -3,8 +3,8 @@
 //! Particles are sorted into levels by radius (level `l` holds radii in
 //! `[r_min 2^l, r_min 2^(l+1))`); each level has its own grid with cells at least
 //! `2 r_max(l) + skin` wide. A pair of the same level is found in the 27 cells around a
-//! particle; a small particle finds its larger partners in the 27 cells of the larger level's
-//! grid around it (Ogarko & Luding 2012). The cost stays O(N) for any size ratio (14 mm
+//! particle; a larger particle finds its smaller partners in the cells of the smaller level's
+//! grid within its reach (after Ogarko & Luding 2012, who search from the smaller side). The cost stays O(N) for any size ratio (14 mm
 //! spheres and 1 mm wall particles do not make the small ones share huge cells).
 //! Cells are filled by a counting sort; only non-empty cells are visited (the seed's modified
 //! NBS loop, sec. 2.2.3).

@@ -1,8 +1,9 @@
 //! The Verlet (neighbour) list: a half list of pairs `(i, j)`, `i < j`, sorted by `(i, j)`,
 //! stored CSR-like (rows by `i`), with the periodic image of each pair and the contact history
-//! per entry. The list holds every pair closer than `R_i + R_j + skin` and is rebuilt when a
-//! particle has moved more than `skin / 2` since the last build; histories are carried over
-//! by merging the old and the new sorted lists.
+//! per entry. The list holds every pair closer than `R_i + R_j + skin` and is rebuilt when
+//! two particles may have moved towards each other by `skin` since the last build (the
+//! bound of `crate::system::displacement`); histories are carried over by merging the old
+//! and the new sorted lists.
 
 use super::grid::Grid;
 use crate::boundary::SimBox;
@@ -73,6 +74,49 @@ fn image(pa: &Vector3<f64>, pb: &Vector3<f64>, l: &Vector3<f64>, per: [bool; 3])
 /// Pairs as (sort key `i << 32 | j`, shift index).
 type KeyedPairs = Vec<(u64, u8)>;
 
+/// Visits every cell of `level` that meets the cube of half-width `reach` around `x`, with
+/// the image of each visit: `img` is the shift index (as [`shift_table`]) under which the
+/// cell's spheres are met, `x - x_j - shifts[img]` the separation of `x` from the image of
+/// `x_j` near it (the convention of [`PairList::shift`] for the pair `(x, x_j)`). Along a periodic
+/// axis with few cells a cell can be met once per image; the exact distance of each image
+/// decides, and since every periodic length is at least twice the largest cut-off
+/// ([`crate::system`] refuses a smaller box), at most one image of a pair is within reach.
+/// Along a bounded axis the cube is clipped to the grid (positions there are inside the box).
+#[inline]
+fn cells_near(
+    level: &super::grid::Level,
+    sbox: &SimBox,
+    x: &Vector3<f64>,
+    reach: f64,
+    mut visit: impl FnMut(u32, u8),
+) {
+    let mut range = [(0i64, 0i64); 3];
+    for (k, r) in range.iter_mut().enumerate() {
+        let n = level.dims[k] as i64;
+        let a = ((x[k] - reach - sbox.lo[k]) / level.width[k]).floor() as i64;
+        let b = ((x[k] + reach - sbox.lo[k]) / level.width[k]).floor() as i64;
+        *r = if sbox.periodic[k] {
+            (a, b)
+        } else {
+            (a.max(0), b.min(n - 1))
+        };
+    }
+    let n = level.dims.map(|d| d as i64);
+    // a cell index `c` outside `0..n` along a periodic axis is cell `c mod n` seen through
+    // the image `w = floor(c / n)`: its spheres are met at `x_j + w L`, the shift `S = w`
+    let wrap = |c: i64, n: i64| (c.rem_euclid(n) as usize, (1 + c.div_euclid(n)) as u8);
+    for cx in range[0].0..=range[0].1 {
+        let (ix, sx) = wrap(cx, n[0]);
+        for cy in range[1].0..=range[1].1 {
+            let (iy, sy) = wrap(cy, n[1]);
+            for cz in range[2].0..=range[2].1 {
+                let (iz, sz) = wrap(cz, n[2]);
+                visit(level.linear([ix, iy, iz]) as u32, sx * 9 + sy * 3 + sz);
+            }
+        }
+    }
+}
+
 /// Particles per parallel task of the list build.
 const BUILD_CHUNK: usize = 512;
 
@@ -82,7 +126,8 @@ const BUILD_CHUNK: usize = 512;
 /// reordering, that is cell by cell), each scanning the 27 cells around its own for partners
 /// of larger index (cell items are sorted, so the scan starts after `i`); each particle's
 /// partners are sorted, so the concatenation is sorted without a global sort. Cross-level
-/// pairs are found from the smaller particle in the larger level's grid, sorted and merged in.
+/// pairs are found from the larger particle in the cells of the smaller level's grid within
+/// its reach ([`cells_near`]), sorted and merged in.
 pub(crate) fn find_pairs(
     grid: &Grid,
     sbox: &SimBox,
@@ -95,7 +140,6 @@ pub(crate) fn find_pairs(
     let per = sbox.periodic;
     let n = pos.len();
     let is_wall = |k: usize| matches!(kind[k], ParticleKind::Wall { .. });
-    let n_levels = grid.levels.len();
     let shifts = shift_table(sbox);
     let chunks: Vec<(KeyedPairs, KeyedPairs)> = (0..n.div_ceil(BUILD_CHUNK))
         .into_par_iter()
@@ -145,29 +189,32 @@ pub(crate) fn find_pairs(
                 }
                 row.sort_unstable_by_key(|e| e.0);
                 same.extend(row.iter().map(|&(j, s)| (((i as u64) << 32) | j as u64, s)));
-                // partners in larger levels
-                for big in &grid.levels[li + 1..n_levels] {
-                    let cb = big.coords(sbox, &xi);
-                    let mut sb = [0u32; 27];
-                    let mut shb = [0u8; 27];
-                    let nb = big.stencil(sbox, cb, &mut sb, &mut shb);
-                    for &bc in &sb[..nb] {
-                        for &ju in big.cell_items(bc) {
+                // partners in smaller levels, found from the larger sphere: the cells of the
+                // smaller level that meet the cube of half-width `r_i + r_max + skin` around
+                // it (a few dozen cells of one or two small spheres each, where the larger
+                // level's 27 cells around a small sphere held mostly spheres out of reach)
+                for small in &grid.levels[..li] {
+                    let reach = ri + small.r_max;
+                    cells_near(small, sbox, &xi, reach, |cell, img| {
+                        // the small spheres' image `x_j + shifts[img]` near `x_i`
+                        let xs = xi - shifts[img as usize];
+                        for &ju in small.cell_items(cell) {
                             let j = ju as usize;
                             if wi && is_wall(j) {
                                 continue;
                             }
-                            let (d2, s) = image(&xi, &pos[j], &l, per);
+                            let d2 = (xs - pos[j]).norm_squared();
                             let cut = ri + radius[j];
                             if d2 < cut * cut {
+                                // d = x_i - x_j - shift with `img` for (i, j); reversed for (j, i)
                                 if i < j {
-                                    cross.push((((i as u64) << 32) | j as u64, s));
+                                    cross.push((((i as u64) << 32) | j as u64, img));
                                 } else {
-                                    cross.push((((j as u64) << 32) | i as u64, 26 - s));
+                                    cross.push((((j as u64) << 32) | i as u64, 26 - img));
                                 }
                             }
                         }
-                    }
+                    });
                 }
             }
             (same, cross)

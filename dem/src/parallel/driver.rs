@@ -9,6 +9,7 @@ use crate::detection::grid::Grid;
 use crate::detection::verlet::{PairList, Partition};
 use crate::error::{DemError, Result};
 use crate::particles::Particles;
+use crate::system::displacement::Displacements;
 use crate::system::{REMOVED_ID, System};
 use nalgebra::Vector3;
 use std::collections::HashMap;
@@ -203,21 +204,21 @@ impl<C: Comm, N: NormalForce + Clone, R: RollingResistance + Clone> Decomposed<C
         } else {
             self.sys.drift_only()
         };
-        let mut md2 = 0.0f64;
+        let mut disp = Displacements::NONE;
         for (k, x) in self.sys.p.position.iter().enumerate() {
             if self.owned[k] {
-                md2 = md2.max((*x - self.sys.ref_pos[k]).norm_squared());
+                disp.add(&(*x - self.sys.ref_pos[k]));
             }
         }
         let t1 = Instant::now();
-        // non-negative floats order like their bits
-        let g = self.comm.max_u64s(&[md2.to_bits(), local.is_err() as u64]);
+        let mut words = disp.to_words().to_vec();
+        words.push(local.is_err() as u64);
+        let g = self.comm.max_u64s(&words);
         let t2 = Instant::now();
         self.timings.compute += t1 - t0;
         self.timings.reduce += t2 - t1;
-        self.collective(local, g[1])?;
-        let half_skin = 0.5 * self.sys.params.skin;
-        if f64::from_bits(g[0]) > half_skin * half_skin {
+        self.collective(local, g[7])?;
+        if Displacements::from_words(&g[..7]).needs_rebuild(self.sys.params.skin) {
             self.redistribute();
             self.timings.rebuilds += 1;
         }

@@ -34,7 +34,8 @@ pub struct Parameters {
     /// Time step [s].
     pub dt: f64,
     /// Verlet skin [m]: pairs closer than `R_i + R_j + skin` are listed; the list is rebuilt
-    /// when a particle moved more than `skin / 2`.
+    /// when two particles may have approached each other by `skin` (the smaller of twice the
+    /// largest displacement and the spread of the displacements, `system::displacement`).
     pub skin: f64,
     /// Largest allowed overlap as a fraction of the smaller radius (guard), default 0.5.
     pub overlap_limit: f64,

@@ -36,6 +36,7 @@
 //! rayon (cell scan per chunk of particles, history look-up per new pair).
 
 mod builder;
+pub(crate) mod displacement;
 mod energy;
 mod forces;
 mod memory;

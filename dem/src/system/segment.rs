@@ -3,6 +3,7 @@
 //! scheme and [`Team`] for which pass writes what.
 
 use super::System;
+use super::displacement::Displacements;
 use super::forces::{Ctx, Fixed, RangeMut, Report, pass_b};
 use super::stages::{Lap, ThreadTimes, thread_cpu};
 use crate::boundary::SimBox;
@@ -89,7 +90,7 @@ impl<N: NormalForce, R: RollingResistance> System<N, R> {
             planes: &self.planes,
             motions: &self.motions,
             sbox: self.sbox,
-            half_skin: 0.5 * self.params.skin,
+            skin: self.params.skin,
             kick,
             stop_after_drift: self.stop_after_drift,
             barrier: Barrier::new(nt),
@@ -188,8 +189,8 @@ pub(crate) struct WallStates {
 pub(super) enum SegmentEnd {
     /// All requested steps are done.
     Done,
-    /// The last step's drift moved a particle more than half the skin: the list must be
-    /// rebuilt before its forces are computed.
+    /// After the last step's drift two particles may have approached by the skin: the list
+    /// must be rebuilt before its forces are computed.
     Rebuild,
     /// The drift put `particle` outside a non-periodic `axis` (3: not finite).
     Drift { particle: u64, axis: usize },
@@ -200,8 +201,8 @@ pub(super) enum SegmentEnd {
 /// What each thread publishes at a barrier.
 #[derive(Debug, Clone, Copy)]
 struct Slot {
-    /// Largest squared displacement since the list build [m^2].
-    md2: f64,
+    /// The displacements of the thread's range since the list build.
+    disp: Displacements,
     /// First particle out of bounds and the axis (3: not finite), `u64::MAX` if none.
     bad: (u64, usize),
     /// Guards of the force passes.
@@ -211,7 +212,7 @@ struct Slot {
 impl Default for Slot {
     fn default() -> Self {
         Self {
-            md2: 0.0,
+            disp: Displacements::NONE,
             bad: (u64::MAX, 0),
             report: Report::NONE,
         }
@@ -251,7 +252,7 @@ struct Team<'a, N, R> {
     planes: &'a [Plane],
     motions: &'a [Motion],
     sbox: SimBox,
-    half_skin: f64,
+    skin: f64,
     kick: bool,
     /// Return after the drift as if a rebuild were due (see [`System::drift_only`]).
     stop_after_drift: bool,
@@ -318,10 +319,10 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                 // SAFETY: drift pass, own range only (see `Team`); barrier below.
                 motion_state.clear();
                 motion_state.extend(self.motions.iter().map(|m| m.at(t_new)));
-                let (md2, bad) = unsafe { self.drift(t, &motion_state) };
+                let (disp, bad) = unsafe { self.drift(t, &motion_state) };
                 {
                     let mut s = self.slot(t);
-                    s.md2 = md2;
+                    s.disp = disp;
                     s.bad = bad;
                 }
                 time = t_new;
@@ -329,10 +330,10 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                 done += 1;
                 tt.drift += clock.lap();
                 self.barrier.wait();
-                let (mut gmd2, mut gbad) = (0.0f64, (u64::MAX, 0usize));
+                let (mut gdisp, mut gbad) = (Displacements::NONE, (u64::MAX, 0usize));
                 for u in 0..nt {
                     let s = self.slot(u);
-                    gmd2 = gmd2.max(s.md2);
+                    gdisp = gdisp.merge(s.disp);
                     gbad = gbad.min(s.bad);
                 }
                 tt.wait_drift += clock.lap();
@@ -346,7 +347,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                         (time, step, wall_work),
                     );
                 }
-                if gmd2 > self.half_skin * self.half_skin || self.stop_after_drift {
+                if gdisp.needs_rebuild(self.skin) || self.stop_after_drift {
                     return (done, SegmentEnd::Rebuild, (time, step, wall_work));
                 }
             }
@@ -405,12 +406,12 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
 
     /// Half kick and drift of range `t`; walls to their prescribed state (`motions`: each
     /// motion at the new time).
-    /// Returns the largest squared displacement since the list build and the first particle
-    /// out of bounds.
+    /// Returns the extremes of the range's displacements since the list build and the first
+    /// particle out of bounds.
     ///
     /// # Safety
     /// Drift pass of the discipline of [`Team`].
-    unsafe fn drift(&self, t: usize, motions: &[MotionAt]) -> (f64, (u64, usize)) {
+    unsafe fn drift(&self, t: usize, motions: &[MotionAt]) -> (Displacements, (u64, usize)) {
         let (a, b) = self.part.ranges[t];
         let (dt, half) = (self.fixed.dt, 0.5 * self.fixed.dt);
         let sbox = &self.sbox;
@@ -425,7 +426,7 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
         };
         // SAFETY: forces and torques are written only in pass B.
         let (force, torque) = unsafe { (self.force.all(), self.torque.all()) };
-        let mut md2 = 0.0f64;
+        let mut disp = Displacements::NONE;
         let mut bad = (u64::MAX, 0usize);
         for (o, ((x, v), w)) in xs
             .iter_mut()
@@ -466,9 +467,9 @@ impl<N: NormalForce, R: RollingResistance> Team<'_, N, R> {
                         integrate::prescribed(&motions[motion as usize], self.refp[k], shift);
                 }
             }
-            md2 = md2.max((*x - self.ref_pos[k]).norm_squared());
+            disp.add(&(*x - self.ref_pos[k]));
         }
-        (md2, bad)
+        (disp, bad)
     }
 
     /// Pass A, share `t` of `nt`: an equal share of all cross pairs (second particle in a
