@@ -4,8 +4,9 @@
 //! `[r_min 2^l, r_min 2^(l+1))`); each level has its own grid with cells at least
 //! `2 r_max(l) + skin` wide. A pair of the same level is found in the 27 cells around a
 //! particle; a larger particle finds its smaller partners in the cells of the smaller level's
-//! grid within its reach (after Ogarko & Luding 2012, who search from the smaller side). The cost stays O(N) for any size ratio (14 mm
-//! spheres and 1 mm wall particles do not make the small ones share huge cells).
+//! grid within its reach (after Ogarko & Luding 2012, who search from the smaller side). The
+//! cost stays O(N) for any size ratio (14 mm spheres and 1 mm wall particles do not make the
+//! small ones share huge cells).
 //! Cells are filled by a counting sort; only non-empty cells are visited (the seed's modified
 //! NBS loop, sec. 2.2.3).
 

@@ -90,18 +90,17 @@ fn cells_near(
     reach: f64,
     mut visit: impl FnMut(u32, u8),
 ) {
+    let n = level.dims.map(|d| d as i64);
     let mut range = [(0i64, 0i64); 3];
     for (k, r) in range.iter_mut().enumerate() {
-        let n = level.dims[k] as i64;
         let a = ((x[k] - reach - sbox.lo[k]) / level.width[k]).floor() as i64;
         let b = ((x[k] + reach - sbox.lo[k]) / level.width[k]).floor() as i64;
         *r = if sbox.periodic[k] {
             (a, b)
         } else {
-            (a.max(0), b.min(n - 1))
+            (a.max(0), b.min(n[k] - 1))
         };
     }
-    let n = level.dims.map(|d| d as i64);
     // a cell index `c` outside `0..n` along a periodic axis is cell `c mod n` seen through
     // the image `w = floor(c / n)`: its spheres are met at `x_j + w L`, the shift `S = w`
     let wrap = |c: i64, n: i64| (c.rem_euclid(n) as usize, (1 + c.div_euclid(n)) as u8);
